@@ -1,0 +1,54 @@
+"""Interactive glottal flow (MODEL.md §6, solver 'LUCERO2015') and aspiration noise (§7)."""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from .constants import (
+    C_AIR, L_F, MU_AIR, NOISE_AR1, NOISE_AR2, NOISE_MA1, NOISE_MA_GAIN, NOISE_SCALE, RE_C, RHO,
+)
+
+
+@njit(cache=True)
+def glottal_flow(ag, ps_plus, pe_minus, ae, a_s, tg):
+    """Glottal volume velocity U_g (m³/s) from the incident waves (F1-F6).
+
+    Parameters
+    ----------
+    ag : float, total glottal area A_MGO + A_PGO (m²).
+    ps_plus, pe_minus : float, incident sub- and supraglottal waves at section 1 (Pa).
+    ae, a_s : float, first supra- and subglottal section areas (m²).
+    tg : float, current VF thickness (m).
+    """
+    if ag <= 0.0:
+        return 0.0
+    a_star = 1.0 / (1.0 / ae + 1.0 / a_s)                                         # (F2)
+    r = ag / ae
+    kt = (1.0 - r) ** 2 + r * r                                                  # (F3)
+    dp = 2.0 * ps_plus - 2.0 * pe_minus                                          # (F4), r_s = r_e = 1
+    gm = 12.0 * MU_AIR * L_F * L_F * tg                                          # (F5)
+    ag3 = ag * ag * ag
+    b = RHO * C_AIR * ag3 / a_star + gm
+    return 2.0 * ag3 * dp / (b + np.sqrt(b * b + 2.0 * kt * RHO * ag3 * ag * abs(dp)))   # (F6)
+
+
+@njit(cache=True)
+def aspiration_noise(state, ug, w):
+    """Advance the coloured-noise filter by one sample and return the noise flow U_n (N1-N4).
+
+    Parameters
+    ----------
+    state : float64[STATE_SIZE], noise memory updated in place.
+    ug : float, glottal flow (m³/s).
+    w : float, standard normal draw of this sample.
+    """
+    u = NOISE_AR1 * state[L.NZ_U1] + NOISE_AR2 * state[L.NZ_U2] + NOISE_MA_GAIN * (w + NOISE_MA1 * state[L.NZ_W1])
+    state[L.NZ_U2] = state[L.NZ_U1]
+    state[L.NZ_U1] = u
+    state[L.NZ_W1] = w
+    re = RHO * ug / (L_F * MU_AIR)                                                # (N1)
+    if re - RE_C > 0.0:
+        sigma = NOISE_SCALE * max(0.0, re * re - RE_C * RE_C)                     # (N2)
+        return sigma * u                                                          # (N4)
+    return 0.0

@@ -1,0 +1,61 @@
+"""Index layout of the flat simulator state vector.
+
+The whole simulator state is one float64 vector (so that it can be copied, saved,
+restored and stacked into ``(num_envs, STATE_SIZE)`` arrays for batched stepping).
+These integer offsets name its entries; numba folds them in as constants.
+"""
+
+# --- posture: CAJ and CTJ states (P, §3.2) and tissue stresses (K) ----------
+XI, DXI, PSI, DPSI, THETA, DTHETA = 0, 1, 2, 3, 4, 5
+EPS_T, DEPS_T, EPS_R, DEPS_R = 6, 7, 8, 9
+SIGMA = 10            # 7 total stresses, Pa
+SIGMA_A = 17          # 7 active stresses, Pa
+# derived posture outputs (after the last posture step)
+X02, Y02, STRAIN, A_PGO, THETA_C = 24, 25, 26, 27, 28
+# --- body-cover parameters (R, §4) -------------------------------------------
+LG, TG, TU, TL, MU, ML, MB, KU, KL, KC, KB, X01 = 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40
+A_TA = 41             # a_TA used by the rules
+# --- TBCM (T, §5) ---------------------------------------------------------------
+XU, VU, XL, VL, XB, VB = 42, 43, 44, 45, 46, 47
+# --- noise filter memory (N3) ----------------------------------------------------
+NZ_U1, NZ_U2, NZ_W1 = 48, 49, 50
+# --- lip radiation memory (W5c) ----------------------------------------------------
+PHI1, PHI2, PO = 51, 52, 53
+# --- bookkeeping ------------------------------------------------------------------
+N_SAMPLE = 54         # number of samples simulated so far (the 1-based index of the last one)
+U_LAST = 55           # total glottal flow of the last sample (m^3/s)
+P_COL = 56            # mean contact pressure of the last sample (Pa)
+AM_LAST = 57          # membranous area after the last sample (m^2)
+N_POSTURE = 58        # number of posture steps taken
+N_SCALARS = 64
+
+#: maximum number of sections of a tract
+NMAX = 64
+F_SUB = N_SCALARS
+B_SUB = F_SUB + NMAX
+F_SUP = B_SUB + NMAX
+B_SUP = F_SUP + NMAX
+STATE_SIZE = B_SUP + NMAX
+
+# --- tract parameter vector (W1-W5) ------------------------------------------------
+TR_N, TR_A1, TR_AN, TR_SIGN = 0, 1, 2, 3
+TR_G1, TR_G2, TR_G3, TR_L1, TR_L2, TR_L3 = 4, 5, 6, 7, 8, 9
+TR_HEADER = 16
+TR_ATT = TR_HEADER            # a_k, NMAX entries
+TR_REFL = TR_ATT + NMAX       # r_k, NMAX entries (N-1 used)
+TR_AREA = TR_REFL + NMAX      # A_k, NMAX entries
+TRACT_SIZE = TR_AREA + NMAX
+
+# --- vocal-fold rest dimensions (R0) -------------------------------------------------
+VF_L0, VF_T0, VF_DMUC, VF_DLIG, VF_DMUS = 0, 1, 2, 3, 4
+VF_SIZE = 5
+
+# --- per-sample output columns of the phonation kernel -------------------------------
+OUT_AG, OUT_AM, OUT_APGO, OUT_U, OUT_UG, OUT_PO = 0, 1, 2, 3, 4, 5
+OUT_PSUB, OUT_PSUP, OUT_XU, OUT_XL, OUT_XB = 6, 7, 8, 9, 10
+OUT_STRAIN, OUT_X02, OUT_PCOL, OUT_ULIPS, OUT_PL = 11, 12, 13, 14, 15
+N_OUT = 16
+
+# --- per-step output columns of the posture kernel -------------------------------------
+PO_STRAIN, PO_X02, PO_Y02, PO_XI, PO_PSI, PO_THETA, PO_APGO, PO_EPS_T, PO_EPS_R = range(9)
+N_POSTURE_OUT = 9

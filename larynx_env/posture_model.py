@@ -1,0 +1,218 @@
+"""Posture model: arytenoid (CAJ) and cricothyroid (CTJ) joint dynamics (MODEL.md §3).
+
+Pure numba functions on the flat state vector of :mod:`larynx_env.layout`. One call of
+:func:`posture_step` advances tissues and joints by T_L = 1/8820 s (P16).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from .constants import (
+    C_AR, COL_CUBIC, COL_EPS, COL_KFACTOR, COL_MAXITER, COL_MU, COS_PHI, C_DTHETA, D_R, D_T,
+    D_X, D_Y, I_AC, I_CC, KAPPA0, KAPPA_QUAD, KAPPA_QUART, KAPPA_THMAX, KR0, KR_QUAD, KR_QUART,
+    KR_TRANS, KR_WMAX, KT0, KT_DMAX, KT_QUAD, KT_QUART, KT_ROT, KX0, KXY_QUAD, KXY_QUART,
+    KXY_SMAX, KY0, L_P, M_AC, M_CC, R_CAJ, R_CT, R_TA, T_L, T_THETA0, X_CAJ, X_P, XBAR_0,
+    Y_CAJ, Y_P,
+)
+from .tissue import AC, ALPHA, BETA, GAMMA, L0, kelvin_update
+
+_DX0 = X_CAJ - XBAR_0          # x_CAJ - xbar_0
+_CT, _TA, _LIG, _MUC = 3, 4, 5, 6
+
+
+@njit(cache=True)
+def vp_x(theta, xi):
+    """Vocal-process x coordinate (half-width), m (P1)."""
+    return X_CAJ - _DX0 * np.cos(theta) + Y_CAJ * np.sin(theta) + xi
+
+
+@njit(cache=True)
+def adductory_strain(theta, psi):
+    """Adductory strain eps_a (P2)."""
+    return -(Y_CAJ * (1.0 - np.cos(theta)) - _DX0 * np.sin(theta) + psi) / L_P
+
+
+@njit(cache=True)
+def vf_strain(state):
+    """Total VF strain eps = eps_t + eps_r + eps_a (P4) of the current state."""
+    return state[L.EPS_T] + state[L.EPS_R] + adductory_strain(state[L.THETA], state[L.PSI])
+
+
+@njit(cache=True)
+def pgo_area(x02, y02, xi):
+    """Posterior glottal opening area (full), m² (P18)."""
+    xpw = X_P + xi
+    if xpw < 0.0:
+        xpw = 0.0
+    a = (x02 + xpw) * (y02 - Y_P)
+    return a if a > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _quartic_gate(s, smax):
+    d = abs(s) - smax
+    return d**4 if d > 0.0 else 0.0
+
+
+@njit(cache=True)
+def collision_angle(theta, xi):
+    """Collision angle theta_c by the reference's fixed gradient iteration (P12, D26)."""
+    th = theta
+    j = 0
+    while True:
+        x = vp_x(th, xi)
+        if (0.0 < x < COL_EPS) or j > COL_MAXITER:
+            break
+        g = 2.0 * (x - COL_EPS) * (_DX0 * np.sin(th) + Y_CAJ * np.cos(th))
+        th = th - COL_MU * g
+        j += 1
+    return th
+
+
+@njit(cache=True)
+def posture_step(state, tissue, act):
+    """Advance tissues, CAJ and CTJ by one posture step T_L (P16).
+
+    Parameters
+    ----------
+    state : float64[STATE_SIZE]
+        Flat simulator state, updated in place (posture part and derived outputs).
+    tissue : float64[7, N_TISSUE_PARAMS]
+        Tissue parameters (:func:`larynx_env.tissue.tissue_parameters`).
+    act : float64[5]
+        Activations LCA, IA, PCA, CT, TA in [0, 1].
+    """
+    xi, dxi = state[L.XI], state[L.DXI]
+    psi, dpsi = state[L.PSI], state[L.DPSI]
+    th, dth = state[L.THETA], state[L.DTHETA]
+    et, det = state[L.EPS_T], state[L.DEPS_T]
+    er, der = state[L.EPS_R], state[L.DEPS_R]
+
+    # 1. strains from the state at the start of the step (K10-K12)
+    eps = et + er + adductory_strain(th, psi)
+    eps_ct = -L_P / tissue[_CT, L0] * (et / COS_PHI + R_CT / R_TA * er)     # (K11)
+
+    # 2. Kelvin tissues (K8) and forces (K9)
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    f_ct = 0.0
+    f_vf = 0.0
+    for i in range(7):
+        p = tissue[i]
+        if i < 3:
+            e_i = -C_AR * p[GAMMA] / p[L0] * th                                 # (K10)
+        elif i == _CT:
+            e_i = eps_ct
+        else:
+            e_i = eps                                                            # (K12)
+        a_i = act[i] if i < 5 else 0.0
+        s_new, sa_new = kelvin_update(state[L.SIGMA + i], state[L.SIGMA_A + i], a_i, e_i, p, T_L)
+        state[L.SIGMA + i] = s_new
+        state[L.SIGMA_A + i] = sa_new
+        f = p[AC] * s_new                                                        # (K9)
+        fx += p[ALPHA] * f
+        fy += p[BETA] * f
+        if i != _CT:
+            tq += p[GAMMA] * f
+        if i == _CT:
+            f_ct = f
+        elif i >= _TA:
+            f_vf += f
+
+    # 3. CAJ (P7-P9, P12-P14)
+    kx = KX0 * (1.0 + KXY_QUAD * xi * xi + KXY_QUART * _quartic_gate(xi, KXY_SMAX))
+    ky = KY0 * (1.0 + KXY_QUAD * psi * psi + KXY_QUART * _quartic_gate(psi, KXY_SMAX))
+    kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
+    x02 = vp_x(th, xi)
+    fxc = 0.0
+    fyc = 0.0
+    tqc = 0.0
+    t_theta = T_THETA0
+    th_c = th
+    if x02 <= 0.0:
+        t_theta = 10.0 * T_THETA0
+        th_c = collision_angle(th, xi)
+        kc = COL_KFACTOR * kap / R_CAJ
+        d = th - th_c
+        tp = -kc * (d + COL_CUBIC * d * d * d)                                   # (P13)
+        fxc = tp * (-_DX0 * np.cos(th) + Y_CAJ * np.sin(th))
+        fyc = tp * (-Y_CAJ * np.cos(th) - _DX0 * np.sin(th))
+        tqc = tp * R_CAJ
+    delta = C_DTHETA * t_theta
+    ax = (fx - kx * xi - D_X * dxi + fxc) / M_AC                                 # (P14)
+    ay = (fy - ky * psi - D_Y * dpsi + fyc) / M_AC
+    ath = (tq - kap * th - delta * dth + tqc) / I_AC
+    h = T_L
+    state[L.XI] = xi + h * dxi + 0.5 * h * h * ax                               # (U2)
+    state[L.DXI] = dxi + h * ax
+    state[L.PSI] = psi + h * dpsi + 0.5 * h * h * ay
+    state[L.DPSI] = dpsi + h * ay
+    state[L.THETA] = th + h * dth + 0.5 * h * h * ath
+    state[L.DTHETA] = dth + h * ath
+    state[L.THETA_C] = th_c
+
+    # 4. CTJ (P10, P11, P15)
+    dt_ = L_P * et
+    dr_ = L_P * er
+    om = dr_ / R_TA
+    kt = KT0 * (1.0 + KT_ROT / (np.pi * R_TA) * abs(dr_)) * (
+        1.0 + KT_QUAD * dt_ * dt_ + KT_QUART * _quartic_gate(dt_, KT_DMAX))
+    kr = KR0 * (1.0 + KR_TRANS * abs(dt_)) * (
+        1.0 + KR_QUAD * om * om + KR_QUART * _quartic_gate(om, KR_WMAX))
+    a_er = R_TA / (I_CC * L_P) * (R_CT * f_ct - R_TA * f_vf - kr * L_P / R_TA * er - D_R * L_P / R_TA * der)
+    a_et = (COS_PHI * f_ct - f_vf - kt * L_P * et - D_T * L_P * det) / (M_CC * L_P)
+    state[L.EPS_R] = er + h * der + 0.5 * h * h * a_er
+    state[L.DEPS_R] = der + h * a_er
+    state[L.EPS_T] = et + h * det + 0.5 * h * h * a_et
+    state[L.DEPS_T] = det + h * a_et
+
+    update_posture_outputs(state)
+    state[L.N_POSTURE] += 1.0
+
+
+@njit(cache=True)
+def update_posture_outputs(state):
+    """Derived posture outputs x02, y02, strain, A_PGO of the current state (P1, P4, P5, P18)."""
+    x02 = vp_x(state[L.THETA], state[L.XI])
+    eps = vf_strain(state)
+    y02 = -L_P * eps                                                              # (P5)
+    state[L.X02] = x02
+    state[L.Y02] = y02
+    state[L.STRAIN] = eps
+    state[L.A_PGO] = pgo_area(x02, y02, state[L.XI])
+
+
+@njit(cache=True)
+def posture_advance(state, tissue, act, out):
+    """Run ``act.shape[0]`` posture steps, recording the posture outputs per step.
+
+    Parameters
+    ----------
+    state : float64[STATE_SIZE], updated in place.
+    tissue : float64[7, N_TISSUE_PARAMS]
+    act : float64[n, 5], activation of each step.
+    out : float64[n, N_POSTURE_OUT], filled with the outputs after each step.
+
+    Returns
+    -------
+    int
+        -1 on success, else the index of the first step whose state was not finite.
+    """
+    n = act.shape[0]
+    for k in range(n):
+        posture_step(state, tissue, act[k])
+        out[k, L.PO_STRAIN] = state[L.STRAIN]
+        out[k, L.PO_X02] = state[L.X02]
+        out[k, L.PO_Y02] = state[L.Y02]
+        out[k, L.PO_XI] = state[L.XI]
+        out[k, L.PO_PSI] = state[L.PSI]
+        out[k, L.PO_THETA] = state[L.THETA]
+        out[k, L.PO_APGO] = state[L.A_PGO]
+        out[k, L.PO_EPS_T] = state[L.EPS_T]
+        out[k, L.PO_EPS_R] = state[L.EPS_R]
+        if not (np.isfinite(state[L.STRAIN]) and np.isfinite(state[L.X02])):
+            return k
+    return -1

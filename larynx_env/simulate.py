@@ -1,0 +1,145 @@
+"""One-call phonation simulation: ``larynx_env.simulate()``."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import layout as L
+from .constants import FS, FS_POSTURE, N_TR
+from .simulator import Simulator, onset_ramp
+from .validation import activation_schedule, positive_duration, pressure_series
+
+__all__ = ["simulate", "SimulationResult"]
+
+
+@dataclass
+class SimulationResult:
+    """Per-sample signals of a phonation run at fs = 44.1 kHz (SI units).
+
+    Attributes
+    ----------
+    t : time of each sample, s (n / fs, n = 1, 2, ...).
+    ag, am, a_pgo : total, membranous and posterior glottal areas, m².
+    ug : total glottal flow (with aspiration noise when on), m³/s.
+    ug_clean : glottal flow without the noise component, m³/s.
+    po : radiated pressure at the lips (W5c), Pa.
+    psub, psup : sub- and supraglottal pressures at the glottis, Pa.
+    pl : lung pressure fed to the subglottal tract, Pa.
+    xu, xl, xb : upper, lower and body mass positions (half-widths), m.
+    strain : VF strain (fraction); x02 : VP half-width, m.
+    p_col : mean contact pressure, Pa; u_lips : lip volume velocity, m³/s.
+    fs : sampling rate, Hz. vowel : vowel code. activation : activation rows used.
+    """
+
+    t: np.ndarray
+    ag: np.ndarray
+    am: np.ndarray
+    a_pgo: np.ndarray
+    ug: np.ndarray
+    ug_clean: np.ndarray
+    po: np.ndarray
+    psub: np.ndarray
+    psup: np.ndarray
+    pl: np.ndarray
+    xu: np.ndarray
+    xl: np.ndarray
+    xb: np.ndarray
+    strain: np.ndarray
+    x02: np.ndarray
+    p_col: np.ndarray
+    u_lips: np.ndarray
+    fs: float = FS
+    vowel: str = "A"
+    activation: np.ndarray = field(default=None, repr=False)
+    state: np.ndarray = field(default=None, repr=False)
+
+    @classmethod
+    def from_output(cls, out: np.ndarray, first_sample: int = 1, **kw) -> "SimulationResult":
+        n = out.shape[0]
+        t = np.arange(first_sample, first_sample + n) / FS
+        c = lambda j: out[:, j].copy()  # noqa: E731
+        return cls(t=t, ag=c(L.OUT_AG), am=c(L.OUT_AM), a_pgo=c(L.OUT_APGO), ug=c(L.OUT_U),
+                   ug_clean=c(L.OUT_UG), po=c(L.OUT_PO), psub=c(L.OUT_PSUB), psup=c(L.OUT_PSUP),
+                   pl=c(L.OUT_PL), xu=c(L.OUT_XU), xl=c(L.OUT_XL), xb=c(L.OUT_XB),
+                   strain=c(L.OUT_STRAIN), x02=c(L.OUT_X02), p_col=c(L.OUT_PCOL),
+                   u_lips=c(L.OUT_ULIPS), **kw)
+
+    def measures(self, start=None, end=None) -> dict:
+        """Voice measures of this run (see :func:`larynx_env.measures`)."""
+        from .measures import measures
+        return measures(self, start=start, end=end)
+
+    def to_wav(self, path, signal: str = "po", normalize: bool = True) -> None:
+        """Write a signal (default the radiated pressure) as a 16-bit mono WAV at 44.1 kHz.
+
+        With ``normalize`` the signal is mean-removed and scaled to 0.9 of full scale.
+        """
+        from scipy.io import wavfile
+        x = np.asarray(getattr(self, signal), dtype=float)
+        x = x - x.mean()
+        peak = np.max(np.abs(x)) if x.size else 0.0
+        if normalize and peak > 0:
+            x = 0.9 * x / peak
+        x = np.clip(x, -1.0, 1.0)
+        wavfile.write(str(path), int(self.fs), (x * 32767).astype(np.int16))
+
+
+def simulate(activation, ps=800.0, vowel: str = "a", duration: float = 0.6, noise: bool = True,
+             seed=None, params: str | None = None, onset: int = N_TR, sex: str = "male",
+             tract_set: str = "story2008") -> SimulationResult:
+    """Simulate phonation from rest (MODEL.md §9).
+
+    Parameters
+    ----------
+    activation : 5 floats, mapping, array (n, 5) or callable
+        Activations in [0, 1] of LCA, IA, PCA, CT, TA: constant; a mapping by muscle name;
+        an array with one row per sample (n = round(duration * fs)); or a callable of time
+        (s) returning 5 numbers, evaluated at the posture steps (every 5th sample).
+    ps : float, array (n,) or callable
+        Lung pressure P_L, Pa (the paper's "subglottal pressure"; 0-10 kPa), constant,
+        per sample or a callable of time. The onset ramp (S1) multiplies it.
+    vowel : str
+        Vowel code or alias; ``"none"`` = non-interactive tract. Default ``"a"`` (= ``"A"``, /ɑ/).
+    duration : float
+        Simulated time, s.
+    noise : bool
+        Aspiration noise (N1-N5).
+    seed : int, optional
+        Seed of the noise generator.
+    params : str, optional
+        Tissue stress parameter set.
+    onset : int
+        Onset ramp length N_tr in samples (default 1764 = 40 ms; 0 = no ramp).
+    sex, tract_set : see :class:`larynx_env.simulator.Simulator`.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Invalid activation, pressure, vowel or duration (the message names the parameter).
+    SimulationError
+        Numerical blow-up, with the time it happened.
+    """
+    d = positive_duration(duration)
+    n = int(round(d * FS))
+    t = np.arange(1, n + 1) / FS
+    if callable(activation) and not isinstance(activation, (dict, np.ndarray)):
+        k_post = np.arange(5, n + 1, 5)
+        rows_post = activation_schedule(activation, k_post / FS)
+        rows = np.zeros((n, 5))
+        if len(k_post):
+            # hold each posture-step value over its 5 samples; only rows at n % 5 == 0 are read
+            rows[k_post - 1] = rows_post
+        a_init = activation_schedule(activation, np.zeros(1))[0]
+    else:
+        rows = activation_schedule(activation, t)
+        a_init = rows[0]
+    pl = pressure_series(ps, t) * onset_ramp(1, n, onset)
+    sim = Simulator(vowel=vowel, params=params, noise=noise, seed=seed, sex=sex, tract_set=tract_set)
+    sim.reset(a_init)
+    out = sim.run(rows, pl)
+    return SimulationResult.from_output(out, vowel=sim.vowel, activation=rows, state=sim.get_state())

@@ -1,0 +1,132 @@
+"""Stateful phonation simulator driven in chunks (used by ``simulate`` and the environments)."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import layout as L
+from .constants import FS, N_TR, TABLE
+from .kernel import advance, init_state
+from .tissue import tissue_parameters
+from .vocal_tracts import canonical_vowel, tract_pair
+
+SEXES = ("male", "female")
+
+
+class SimulationError(RuntimeError):
+    """The simulation produced a non-finite or unphysical state.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time (s) of the first bad sample.
+    """
+
+    def __init__(self, message: str, time: float):
+        super().__init__(message)
+        self.time = time
+
+
+def vf_dimensions(sex: str = "male") -> np.ndarray:
+    """Rest dimensions [L0, T0, D_muc, D_lig, D_mus] (m) of the TBCM (R0)."""
+    if sex not in SEXES:
+        raise ValueError(f"sex: expected one of {SEXES}, got {sex!r}")
+    return np.array([TABLE[f"{k}_{sex}"] for k in ("L0", "T0", "Dmuc", "Dlig", "Dmus")])
+
+
+def onset_ramp(first_sample: int, n: int, n_tr: int = N_TR) -> np.ndarray:
+    """Lung-pressure onset factor sin(pi/2 n/N_tr) for samples first_sample..first_sample+n-1 (S1, 1-based)."""
+    k = np.arange(first_sample, first_sample + n, dtype=float)
+    if n_tr <= 0:
+        return np.ones(n)
+    return np.where(k < n_tr, np.sin(0.5 * np.pi * k / n_tr), 1.0)
+
+
+class Simulator:
+    """The phonation model as a state machine advanced by chunks of samples.
+
+    Parameters
+    ----------
+    vowel : str
+        Vowel code or alias (``larynx_env.VOWELS``), ``"none"`` for the non-interactive tract.
+    params : str, optional
+        Tissue stress parameter set (default ``"Alzamendi2020"``).
+    noise : bool
+        Aspiration noise on/off (N1-N5).
+    seed : int or numpy.random.Generator, optional
+        Seed of the noise generator.
+    sex : {"male", "female"}
+        TBCM rest dimensions; female is outside the paper's validation (D33).
+    tract_set : str
+        Supraglottal tables, default ``"story2008"``.
+    """
+
+    def __init__(self, vowel: str = "A", params: str | None = None, noise: bool = True, seed=None,
+                 sex: str = "male", tract_set: str = "story2008"):
+        self.vowel = canonical_vowel(vowel) if tract_set == "story2008" else vowel
+        self.tissue = tissue_parameters(params)
+        self.vf = vf_dimensions(sex)
+        self.sub, self.sup = tract_pair(self.vowel, tract_set)
+        self.noise = bool(noise)
+        self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.state = np.zeros(L.STATE_SIZE)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, activation=None) -> None:
+        """Initial state (S0) with the TA activation of ``activation`` (default 0)."""
+        a_ta = 0.0 if activation is None else float(np.asarray(activation, dtype=float)[4])
+        init_state(self.state, self.vf, a_ta)
+
+    def get_state(self) -> np.ndarray:
+        """A copy of the flat state vector (restore it with :meth:`set_state`)."""
+        return self.state.copy()
+
+    def set_state(self, state: np.ndarray) -> None:
+        s = np.asarray(state, dtype=float)
+        if s.shape != (L.STATE_SIZE,):
+            raise ValueError(f"state: expected shape ({L.STATE_SIZE},), got {s.shape}")
+        self.state[:] = s
+
+    @property
+    def n_samples(self) -> int:
+        """Samples simulated since the initial state."""
+        return int(self.state[L.N_SAMPLE])
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self.n_samples / FS
+
+    # ------------------------------------------------------------------ stepping
+    def run(self, activation_rows: np.ndarray, pl: np.ndarray, record: bool = True) -> np.ndarray:
+        """Advance ``len(pl)`` samples.
+
+        Parameters
+        ----------
+        activation_rows : float64[n, 5] or [1, 5]
+            Validated activations per sample (a single row is held).
+        pl : float64[n]
+            Lung pressure per sample, Pa (onset ramp already applied).
+        record : bool
+            Return the per-sample outputs (else an empty array).
+
+        Returns
+        -------
+        float64[n, N_OUT] per-sample outputs (columns ``layout.OUT_*``).
+
+        Raises
+        ------
+        SimulationError
+            On a numerical blow-up; the state is left at the sample that failed.
+        """
+        n = pl.shape[0]
+        w = self.rng.standard_normal(n) if self.noise else np.zeros(n)
+        out = np.empty((n if record else 0, L.N_OUT))
+        t0 = self.time
+        bad = advance(self.state, self.tissue, self.vf, self.sub, self.sup,
+                      np.ascontiguousarray(activation_rows, dtype=float),
+                      np.ascontiguousarray(pl, dtype=float), w, self.noise, out)
+        if bad >= 0:
+            t_bad = t0 + (bad + 1) / FS
+            raise SimulationError(f"simulation diverged (non-finite or runaway state) at t = {t_bad:.6f} s", time=t_bad)
+        return out

@@ -1,0 +1,89 @@
+"""Input checking shared by the public API: clear errors naming the parameter and range."""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+MUSCLES = ("LCA", "IA", "PCA", "CT", "TA")
+
+
+def _check_range(a: np.ndarray, name: str) -> np.ndarray:
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: activations must be finite numbers in [0, 1] (got NaN or inf)")
+    if np.any(a < 0.0) or np.any(a > 1.0):
+        bad = a[(a < 0.0) | (a > 1.0)].ravel()[0]
+        raise ValueError(f"{name}: activations must lie in [0, 1] (got {bad:g})")
+    return a
+
+
+def activation_vector(value, name: str = "activation") -> np.ndarray:
+    """One activation vector (5,) from 5 numbers in MUSCLES order or a mapping by muscle name."""
+    if isinstance(value, Mapping):
+        unknown = [k for k in value if k not in MUSCLES]
+        if unknown:
+            raise ValueError(f"{name}: unknown muscle name(s) {unknown}; valid: {', '.join(MUSCLES)}")
+        a = np.array([float(value.get(m, 0.0)) for m in MUSCLES])
+    else:
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected 5 numbers in [0, 1] in the order {MUSCLES}, a mapping, "
+                             f"an (n, 5) array or a callable of time") from exc
+        if a.shape != (5,):
+            raise ValueError(f"{name}: expected 5 activations in the order {MUSCLES}, got shape {a.shape}")
+    return _check_range(a, name)
+
+
+def activation_schedule(activation, times: np.ndarray, name: str = "activation") -> np.ndarray:
+    """Activation rows (len(times), 5), or a single held row (1, 5).
+
+    ``activation`` is 5 numbers, a mapping by muscle name, an array (n, 5) already sampled
+    at ``times`` (n == len(times)), or a callable ``f(t) -> 5 numbers or mapping``.
+    """
+    if callable(activation) and not isinstance(activation, (Mapping, np.ndarray)):
+        rows = np.empty((len(times), 5))
+        for i, t in enumerate(times):
+            rows[i] = activation_vector(activation(float(t)), name=f"{name}(t={t:.6g} s)")
+        return rows
+    if isinstance(activation, Mapping):
+        return activation_vector(activation, name)[None, :]
+    a = np.asarray(activation, dtype=float) if not isinstance(activation, np.ndarray) else activation.astype(float)
+    if a.ndim == 2:
+        if a.shape[1] != 5:
+            raise ValueError(f"{name}: a time-varying activation must have shape (n, 5) in the order {MUSCLES}, got {a.shape}")
+        if a.shape[0] != len(times):
+            raise ValueError(f"{name}: expected {len(times)} rows (one per step of the requested duration), got {a.shape[0]}")
+        return _check_range(a, name)
+    return activation_vector(a, name)[None, :]
+
+
+def positive_duration(duration, name: str = "duration") -> float:
+    try:
+        d = float(duration)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected a number of seconds > 0, got {duration!r}") from exc
+    if not np.isfinite(d) or d <= 0.0:
+        raise ValueError(f"{name}: must be a finite number of seconds > 0, got {duration!r}")
+    return d
+
+
+def pressure_series(ps, times: np.ndarray, name: str = "ps", max_pa: float = 1.0e4) -> np.ndarray:
+    """Lung pressure per sample (Pa) from a constant, an array over samples or a callable of time."""
+    if callable(ps):
+        p = np.array([float(ps(float(t))) for t in times])
+    else:
+        arr = np.asarray(ps, dtype=float)
+        if arr.ndim == 0:
+            p = np.full(len(times), float(arr))
+        elif arr.ndim == 1 and arr.size == len(times):
+            p = arr.copy()
+        else:
+            raise ValueError(f"{name}: expected a number, an array of {len(times)} samples or a callable of time; "
+                             f"got shape {arr.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{name}: lung pressure must be finite, in [0, {max_pa:g}] Pa")
+    if np.any(p < 0.0) or np.any(p > max_pa):
+        bad = p[(p < 0) | (p > max_pa)][0]
+        raise ValueError(f"{name}: lung pressure must lie in [0, {max_pa:g}] Pa (got {bad:g})")
+    return p
