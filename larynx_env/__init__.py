@@ -8,12 +8,7 @@ from .vocal_tracts import VOWELS
 from .posture import posture, PostureResult
 from .simulator import SimulationError, Simulator
 from .simulate import simulate, SimulationResult
-
-
-def measures(result, start=None, end=None):
-    """Voice measures of a :class:`SimulationResult` (see :func:`larynx_env.measures.measures`)."""
-    from .measures import measures as _m
-    return _m(result, start=start, end=end)
+from .measures import measures  # noqa: E402  (the function; the module stays importable as larynx_env.measures)
 
 
 __version__ = "0.1.0"

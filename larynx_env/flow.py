@@ -10,7 +10,7 @@ from .constants import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def glottal_flow(ag, ps_plus, pe_minus, ae, a_s, tg):
     """Glottal volume velocity U_g (m³/s) from the incident waves (F1-F6).
 
@@ -33,7 +33,7 @@ def glottal_flow(ag, ps_plus, pe_minus, ae, a_s, tg):
     return 2.0 * ag3 * dp / (b + np.sqrt(b * b + 2.0 * kt * RHO * ag3 * ag * abs(dp)))   # (F6)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def aspiration_noise(state, ug, w):
     """Advance the coloured-noise filter by one sample and return the noise flow U_n (N1-N4).
 

@@ -18,7 +18,7 @@ from .tbcm import membranous_area, tbcm_step
 from .tract import lip_volume_velocity, tract_step
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def init_state(state, vf, a_ta):
     """Initial state (S0): cadaveric posture, zero stresses, TBCM at rest, silent tracts.
 
@@ -37,7 +37,7 @@ def init_state(state, vf, a_ta):
     state[L.AM_LAST] = membranous_area(state)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
     """Advance the simulator by ``pl.shape[0]`` samples (S2).
 
@@ -111,7 +111,6 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
             out[s, L.OUT_PCOL] = p_col
             out[s, L.OUT_ULIPS] = lip_volume_velocity(f_sup, b_sup, sup)
             out[s, L.OUT_PL] = pl[s]
-        if not (np.isfinite(u) and np.isfinite(state[L.XU]) and np.isfinite(state[L.PO])
-                and abs(state[L.XU]) < 1.0 and abs(state[L.XL]) < 1.0):
+        if not (abs(state[L.XU]) < 1.0 and abs(u) < 1.0):
             return s
     return -1

@@ -22,25 +22,25 @@ _DX0 = X_CAJ - XBAR_0          # x_CAJ - xbar_0
 _CT, _TA, _LIG, _MUC = 3, 4, 5, 6
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def vp_x(theta, xi):
     """Vocal-process x coordinate (half-width), m (P1)."""
     return X_CAJ - _DX0 * np.cos(theta) + Y_CAJ * np.sin(theta) + xi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def adductory_strain(theta, psi):
     """Adductory strain eps_a (P2)."""
     return -(Y_CAJ * (1.0 - np.cos(theta)) - _DX0 * np.sin(theta) + psi) / L_P
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def vf_strain(state):
     """Total VF strain eps = eps_t + eps_r + eps_a (P4) of the current state."""
     return state[L.EPS_T] + state[L.EPS_R] + adductory_strain(state[L.THETA], state[L.PSI])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pgo_area(x02, y02, xi):
     """Posterior glottal opening area (full), m² (P18)."""
     xpw = X_P + xi
@@ -50,13 +50,13 @@ def pgo_area(x02, y02, xi):
     return a if a > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quartic_gate(s, smax):
     d = abs(s) - smax
     return d**4 if d > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def collision_angle(theta, xi):
     """Collision angle theta_c by the reference's fixed gradient iteration (P12, D26)."""
     th = theta
@@ -71,7 +71,7 @@ def collision_angle(theta, xi):
     return th
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def posture_step(state, tissue, act):
     """Advance tissues, CAJ and CTJ by one posture step T_L (P16).
 
@@ -173,7 +173,7 @@ def posture_step(state, tissue, act):
     state[L.N_POSTURE] += 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def update_posture_outputs(state):
     """Derived posture outputs x02, y02, strain, A_PGO of the current state (P1, P4, P5, P18)."""
     x02 = vp_x(state[L.THETA], state[L.XI])
@@ -185,7 +185,7 @@ def update_posture_outputs(state):
     state[L.A_PGO] = pgo_area(x02, y02, state[L.XI])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def posture_advance(state, tissue, act, out):
     """Run ``act.shape[0]`` posture steps, recording the posture outputs per step.
 

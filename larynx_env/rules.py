@@ -13,7 +13,7 @@ _TA, _LIG, _MUC = 4, 5, 6
 _TAN_CONV = np.tan(CONV_ANGLE)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def apply_rules(state, vf, a_ta):
     """Body-cover parameters from the posture state, stresses and a_TA (R1-R11).
 

@@ -6,6 +6,7 @@ import numpy as np
 from . import layout as L
 from .constants import FS, N_TR, TABLE
 from .kernel import advance, init_state
+from .posture_model import posture_advance
 from .tissue import tissue_parameters
 from .vocal_tracts import canonical_vowel, tract_pair
 
@@ -129,4 +130,19 @@ class Simulator:
         if bad >= 0:
             t_bad = t0 + (bad + 1) / FS
             raise SimulationError(f"simulation diverged (non-finite or runaway state) at t = {t_bad:.6f} s", time=t_bad)
+        return out
+
+    def run_posture(self, activation_rows: np.ndarray) -> np.ndarray:
+        """Advance only the posture model by ``len(activation_rows)`` posture steps (fs/5).
+
+        The vocal folds and tracts are not simulated; the sample counter advances by
+        5 per posture step. Returns the per-step posture outputs (``layout.PO_*``).
+        """
+        rows = np.ascontiguousarray(activation_rows, dtype=float)
+        out = np.empty((rows.shape[0], L.N_POSTURE_OUT))
+        bad = posture_advance(self.state, self.tissue, rows, out)
+        self.state[L.N_SAMPLE] += 5 * rows.shape[0]
+        if bad >= 0:
+            t_bad = self.time
+            raise SimulationError(f"posture model diverged at t = {t_bad:.6f} s", time=t_bad)
         return out

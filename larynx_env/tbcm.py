@@ -11,7 +11,7 @@ from .constants import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _contact_fraction(x, s, xcol):
     """Contact fraction alpha of a cover mass (T2)."""
     if s == 0.0:
@@ -24,7 +24,7 @@ def _contact_fraction(x, s, xcol):
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def geometry(xu, xl, x01, x02, lg):
     """Triangular geometry of the cover masses (T1-T3).
 
@@ -42,14 +42,14 @@ def geometry(xu, xl, x01, x02, lg):
     return du, dl, au, al, area_u, area_l
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def membranous_area(state):
     """A_MGO = max(0, min(A_u, A_l)) of the current state, m² (T4)."""
     g = geometry(state[L.XU], state[L.XL], state[L.X01], state[L.X02], state[L.LG])
     return max(0.0, min(g[4], g[5]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _intraglottal_pressures(a_u, a_l, tu, tl, ps, pe, ae):
     """Pressures on the upper and lower masses, 'new' solver (T10a, T10b)."""
     t = tl + tu
@@ -80,7 +80,7 @@ def _intraglottal_pressures(a_u, a_l, tu, tl, ps, pe, ae):
     return ps - pkd, ps - pkd / tl * (tl - zd + ad / a_l * zd)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tbcm_step(state, ps, pe, ae):
     """Advance the three masses by one sample (T6-T13).
 

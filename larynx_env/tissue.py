@@ -90,7 +90,7 @@ def tissue_parameters(parameter_set: str | None = None) -> np.ndarray:
     return p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def passive_stress(eps, sigma0, sigma2, eps1, eps2, b):
     """Passive fibre stress sigma_p(eps) in Pa (K1)."""
     if eps < eps1:
@@ -102,14 +102,14 @@ def passive_stress(eps, sigma0, sigma2, eps1, eps2, b):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def active_factor(eps, b_act, eps_m):
     """Active stress-strain factor f(eps) (K3)."""
     f = 1.0 - b_act * (eps - eps_m) ** 2
     return f if f > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kelvin_update(sig, sig_a, a, eps, p, h):
     """One forward-Euler step of the Kelvin ODEs of one tissue (K5-K8, zero strain rate K13).
 

@@ -61,7 +61,7 @@ def tract_parameters(areas, dz, kind):
     return p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scatter(f, b, att, refl, j):
     """Junction between sections j and j+1 (0-based) (W4)."""
     r = refl[j]
@@ -71,7 +71,7 @@ def _scatter(f, b, att, refl, j):
     b[j] = r * fa + (1.0 - r) * ba
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tract_step(f, b, tp, u, pl, state, is_sub):
     """Advance one tract by one sample (W5, W6).
 
@@ -102,7 +102,7 @@ def tract_step(f, b, tp, u, pl, state, is_sub):
         state[L.PHI1] = f[n - 1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lip_volume_velocity(f, b, tp):
     """Volume velocity in the last supraglottal section, m³/s, toward the lips (W7)."""
     n = int(tp[L.TR_N])
