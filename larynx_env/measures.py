@@ -376,6 +376,8 @@ def f0_refined(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000
     if pk.size == 0:
         return 0.0, float(np.clip(np.max(r[1:-1]), 0.0, 1.0))
     rmax = np.max(r[pk])
+    if not rmax > 0.0:                                # no positive correlation peak: unvoiced
+        return 0.0, 0.0
     sel = int(pk[np.flatnonzero(r[pk] >= 0.9 * rmax)[0]])
     ym, y0, yp = r[sel - 1], r[sel], r[sel + 1]
     den2 = ym - 2.0 * y0 + yp

@@ -19,8 +19,8 @@ class EnvConfig:
     ----------
     control_period : float
         Seconds per env step (default 0.01 = 441 samples); a multiple of 5 samples.
-    episode_length : float
-        Seconds until truncation (default 0.5).
+    episode_length : float or None
+        Seconds until truncation (default: the task's, 0.5 s for all but VoicingGesture-v0).
     window : float
         Analysis window of the observation features, s (default 0.04); >= control_period.
     action_mode : {"absolute", "delta"}
@@ -47,7 +47,7 @@ class EnvConfig:
     """
 
     control_period: float = 0.01
-    episode_length: float = 0.5
+    episode_length: float | None = None
     window: float = 0.04
     action_mode: str = "absolute"
     max_delta: float = 0.05
@@ -67,7 +67,8 @@ class EnvConfig:
                 raise ValueError(f"{key}: invalid value {getattr(self, key)!r}; expected {rng}")
         need(isinstance(self.control_period, (int, float)) and 5 / 44100 <= self.control_period <= 1.0,
              "control_period", "seconds in [5/44100, 1]")
-        need(isinstance(self.episode_length, (int, float)) and self.episode_length >= self.control_period,
+        need(self.episode_length is None or isinstance(self.episode_length, (int, float))
+             and self.episode_length >= self.control_period,
              "episode_length", f"seconds >= control_period ({self.control_period})")
         need(isinstance(self.window, (int, float)) and 0.005 <= self.window <= 1.0, "window", "seconds in [0.005, 1]")
         need(self.action_mode in ACTION_MODES, "action_mode", f"one of {ACTION_MODES}")

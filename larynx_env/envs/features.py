@@ -16,6 +16,7 @@ from ..constants import FS, RHO
 from ..measures import f0_refined
 
 P_REF = 2.0e-5          # Pa
+VOICING_THRESHOLD = 0.5
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,9 @@ def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, 
     ag = win[:, L.OUT_AG]
     ug = win[:, L.OUT_U]
     po = win[:, L.OUT_PO]
-    f0, voicing = f0_refined(ag, fs, fmin=50.0, fmax=1000.0)
+    f0, voicing = f0_refined(ag, fs, fmin=50.0, fmax=1000.0, threshold=VOICING_THRESHOLD)
+    if f0 == 0.0 and voicing >= VOICING_THRESHOLD:
+        voicing = 0.0          # high correlation but no periodicity peak: a slow drift, not voice
     dudt = np.diff(win[:, L.OUT_ULIPS]) * fs
     p_far = RHO / (4.0 * math.pi * distance) * dudt
     rms = math.sqrt(float(np.mean(p_far * p_far)))

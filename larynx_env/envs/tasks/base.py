@@ -37,6 +37,7 @@ class Task:
     """
 
     name = "Task"
+    default_episode_length = 0.5
     phonation = True
     controls_breathing = False
     target_features: tuple = ()

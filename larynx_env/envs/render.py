@@ -1,0 +1,69 @@
+"""``rgb_array`` frames: a top view of the glottis beside the last window's A_g, U_g, P_o."""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import layout as L
+from ..constants import FS, L_P, X_P, Y_P
+
+FRAME_SHAPE = (360, 720, 3)   # height, width, RGB
+
+
+def _glottis_outline(state):
+    """Polygons (mm) of the membranous opening and the posterior opening, right fold mirrored."""
+    x02 = state[L.X02]
+    y02 = state[L.Y02]
+    lg = state[L.LG]
+    xu = state[L.XU]
+    du = 0.5 * max(0.0, x02)
+    z = np.linspace(0.0, 1.0, 30)
+    w = np.maximum(0.0, xu - du + 2.0 * du * z)            # medial edge half-width (T1)
+    y = L_P + (y02 - L_P) * z                               # anterior commissure at y = L_p
+    memb = np.concatenate([np.c_[w, y], np.c_[-w[::-1], y[::-1]]]) * 1e3
+    xpw = max(0.0, X_P + state[L.XI])
+    pgo = np.array([[x02, y02], [xpw, Y_P], [-xpw, Y_P], [-x02, y02]]) * 1e3
+    return memb, pgo, (x02 * 1e3, y02 * 1e3), lg
+
+
+def render_frame(env) -> np.ndarray:
+    """Render the current state of a :class:`LarynxEnv` as an RGB array of :data:`FRAME_SHAPE`."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    h, w, _ = FRAME_SHAPE
+    fig = Figure(figsize=(w / 100, h / 100), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(3, 2, width_ratios=(1, 1.6), left=0.07, right=0.98, top=0.9, bottom=0.12,
+                          hspace=0.35, wspace=0.25)
+    ax = fig.add_subplot(gs[:, 0])
+    memb, pgo, vp, _ = _glottis_outline(env.sim.state)
+    ax.fill(memb[:, 0], memb[:, 1], color="#d9534f", alpha=0.8, label="membranous")
+    ax.fill(pgo[:, 0], pgo[:, 1], color="#f0ad4e", alpha=0.8, label="posterior")
+    ax.plot([vp[0], -vp[0]], [vp[1], vp[1]], "ko", ms=4)
+    ax.axhline(Y_P * 1e3, color="0.5", lw=0.8, ls=":")
+    ax.set_xlim(-8, 8)
+    ax.set_ylim(-4, 19)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)", fontsize=7)
+    ax.set_ylabel("y (mm), anterior up", fontsize=7)
+    ax.tick_params(labelsize=6)
+    ax.set_title(f"t = {env.time * 1e3:.0f} ms", fontsize=8)
+    win = env._win
+    t = (np.arange(win.shape[0]) - win.shape[0]) / FS * 1e3
+    rows = ((L.OUT_AG, 1e6, "A_g (mm²)"), (L.OUT_U, 1e6, "U_g (mL/s)"), (L.OUT_PO, 1.0, "P_o (Pa)"))
+    for i, (col, scale, label) in enumerate(rows):
+        a = fig.add_subplot(gs[i, 1])
+        a.plot(t, win[:, col] * scale, lw=0.8)
+        a.set_ylabel(label, fontsize=7)
+        a.tick_params(labelsize=6)
+        if i < 2:
+            a.set_xticklabels([])
+    a.set_xlabel("time (ms)", fontsize=7)
+    f = env._feats
+    fig.suptitle(f"{env.task.name}: f0 {f.get('f0', 0):.0f} Hz, SPL {f.get('spl', 0):.0f} dB, "
+                 f"strain {f.get('strain', 0):.1f} %", fontsize=8)
+    canvas.draw()
+    img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return img
