@@ -1,0 +1,16 @@
+"""Agents for the larynx environments: scripted baselines and trained SB3 policies.
+
+Every agent has the same interface: ``reset()`` at the start of an episode and
+``act(obs) -> action`` at every step. :func:`make_agent` builds one by name.
+"""
+from .base import Agent
+from .scripted import ACTIVATION_SETS, ConstantAgent, FeedbackAgent, RandomAgent, make_agent
+
+__all__ = ["Agent", "ConstantAgent", "RandomAgent", "FeedbackAgent", "ACTIVATION_SETS", "make_agent",
+           "load_policy"]
+
+
+def load_policy(path, env=None, deterministic: bool = True):
+    """Load a trained SB3 policy as an :class:`Agent` (needs the ``train`` extra)."""
+    from .sb3 import SB3Agent
+    return SB3Agent.load(path, env=env, deterministic=deterministic)
