@@ -23,7 +23,10 @@ def activation_vector(value, name: str = "activation") -> np.ndarray:
         unknown = [k for k in value if k not in MUSCLES]
         if unknown:
             raise ValueError(f"{name}: unknown muscle name(s) {unknown}; valid: {', '.join(MUSCLES)}")
-        a = np.array([float(value.get(m, 0.0)) for m in MUSCLES])
+        try:
+            a = np.array([float(value.get(m, 0.0)) for m in MUSCLES])
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: mapping values must be numbers in [0, 1], got {dict(value)!r}") from exc
     else:
         try:
             a = np.asarray(value, dtype=float)
@@ -48,7 +51,11 @@ def activation_schedule(activation, times: np.ndarray, name: str = "activation")
         return rows
     if isinstance(activation, Mapping):
         return activation_vector(activation, name)[None, :]
-    a = np.asarray(activation, dtype=float) if not isinstance(activation, np.ndarray) else activation.astype(float)
+    try:
+        a = np.asarray(activation, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected 5 numbers in [0, 1] in the order {MUSCLES}, a mapping by muscle "
+                         f"name, an (n, 5) array or a callable of time; got {activation!r}") from exc
     if a.ndim == 2:
         if a.shape[1] != 5:
             raise ValueError(f"{name}: a time-varying activation must have shape (n, 5) in the order {MUSCLES}, got {a.shape}")
@@ -73,7 +80,10 @@ def pressure_series(ps, times: np.ndarray, name: str = "ps", max_pa: float = 1.0
     if callable(ps):
         p = np.array([float(ps(float(t))) for t in times])
     else:
-        arr = np.asarray(ps, dtype=float)
+        try:
+            arr = np.asarray(ps, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name}: expected a lung pressure in Pa (number, array or callable), got {ps!r}") from exc
         if arr.ndim == 0:
             p = np.full(len(times), float(arr))
         elif arr.ndim == 1 and arr.size == len(times):

@@ -294,6 +294,7 @@ BODYCOVER_COLUMNS = {
 @pytest.mark.parametrize("row", BODYCOVER_ROWS, ids=[r["case"] for r in BODYCOVER_ROWS])
 def test_bodycover_reference_table(row):
     res = run(row_act(row))
+    before = res.state.copy()
     state = res.state.copy()
     apply_rules(state, vf_dimensions("male"), float(row["a_TA"]))
     bad = []
@@ -303,8 +304,9 @@ def test_bodycover_reference_table(row):
         if not abs(got - ref) <= 1e-6 * abs(ref) + 1e-18:
             bad.append(f"{col}: got {got:.10g}, REF {ref:.10g}")
     assert not bad, "; ".join(bad)
-    # the result's own state is untouched by apply_rules on the copy
-    assert res.state[L.LG] == 0.0
+    # the rules only write body-cover entries; the posture part and stresses are kept
+    np.testing.assert_array_equal(res.state, before)
+    np.testing.assert_array_equal(state[:L.LG], before[:L.LG])
     np.testing.assert_array_equal(res.sigma, state[L.SIGMA:L.SIGMA + 7])
 
 
@@ -720,8 +722,6 @@ def test_invalid_duration_raises(bad):
         larynx_env.posture([0.0] * 5, duration=bad)
 
 
-@pytest.mark.xfail(reason="existing bug: non-numeric activation values raise numpy's/float()'s own "
-                          "error, whose message does not name the parameter (validation.py)", strict=False)
 @pytest.mark.parametrize("bad", ["abc", {"LCA": "abc"}, {"LCA": None}], ids=["string", "map_string", "map_none"])
 def test_non_numeric_activation_names_parameter(bad):
     with pytest.raises(ValueError, match="activation"):

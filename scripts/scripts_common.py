@@ -1,0 +1,57 @@
+"""Small helpers shared by the scripts: result tables as text, CSV and JSON."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+#: columns shown first in evaluation tables, when present
+MAIN_COLUMNS = ("f0_error_st", "spl_error_db", "success_rate", "return", "cocontraction_ct_ta",
+                "cocontraction_pca_add", "effort", "contact_pressure_kpa", "dc_flow_mls", "lung_pressure_kpa")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "-"
+        return f"{v:.3f}" if abs(v) < 100 else f"{v:.1f}"
+    return str(v)
+
+
+def columns(results: dict) -> list[str]:
+    keys = []
+    for r in results.values():
+        for k in r:
+            if k not in keys and k != "episodes":
+                keys.append(k)
+    main = [k for k in MAIN_COLUMNS if k in keys]
+    return main + [k for k in keys if k not in main]
+
+
+def print_table(results: dict, title: str = "", cols=None) -> None:
+    """Print ``{agent: {metric: value}}`` as an aligned table (agents as rows)."""
+    cols = list(cols or columns(results))
+    rows = [["agent"] + cols] + [[name] + [_fmt(r.get(c, float("nan"))) for c in cols] for name, r in results.items()]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    if title:
+        print(title)
+    for j, row in enumerate(rows):
+        print("  ".join(cell.rjust(w) if i else cell.ljust(w) for i, (cell, w) in enumerate(zip(row, widths))))
+        if j == 0:
+            print("  ".join("-" * w for w in widths))
+
+
+def write_table(results: dict, stem: Path) -> None:
+    """Write ``stem``.json (``{agent: {metric: value}}``) and ``stem``.csv."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    clean = {a: {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
+             for a, r in results.items()}
+    stem.with_suffix(".json").write_text(json.dumps(clean, indent=2))
+    cols = columns(results)
+    with stem.with_suffix(".csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["agent"] + cols)
+        for a, r in results.items():
+            w.writerow([a] + [r.get(c, "") for c in cols])
