@@ -37,7 +37,23 @@ from typing import Any
 
 import numpy as np
 from scipy import fft as _sfft
-from scipy import signal as _sig
+
+
+class _LazyModule:
+    """Import a module on first attribute access (scipy.signal costs ~0.5 s to import)."""
+
+    def __init__(self, name: str):
+        self._name = name
+        self._module = None
+
+    def __getattr__(self, attr):
+        if self._module is None:
+            import importlib
+            self._module = importlib.import_module(self._name)
+        return getattr(self._module, attr)
+
+
+_sig = _LazyModule("scipy.signal")
 
 __all__ = [
     "f0_autocov",

@@ -58,7 +58,8 @@ class SimulationResult:
     def from_output(cls, out: np.ndarray, first_sample: int = 1, **kw) -> "SimulationResult":
         n = out.shape[0]
         t = np.arange(first_sample, first_sample + n) / FS
-        c = lambda j: out[:, j].copy()  # noqa: E731
+        cols = np.ascontiguousarray(out.T)          # one transposing copy; columns become views
+        c = cols.__getitem__
         return cls(t=t, ag=c(L.OUT_AG), am=c(L.OUT_AM), a_pgo=c(L.OUT_APGO), ug=c(L.OUT_U),
                    ug_clean=c(L.OUT_UG), po=c(L.OUT_PO), psub=c(L.OUT_PSUB), psup=c(L.OUT_PSUP),
                    pl=c(L.OUT_PL), xu=c(L.OUT_XU), xl=c(L.OUT_XL), xb=c(L.OUT_XB),

@@ -36,10 +36,11 @@ def vf_dimensions(sex: str = "male") -> np.ndarray:
 
 def onset_ramp(first_sample: int, n: int, n_tr: int = N_TR) -> np.ndarray:
     """Lung-pressure onset factor sin(pi/2 n/N_tr) for samples first_sample..first_sample+n-1 (S1, 1-based)."""
-    k = np.arange(first_sample, first_sample + n, dtype=float)
-    if n_tr <= 0:
-        return np.ones(n)
-    return np.where(k < n_tr, np.sin(0.5 * np.pi * k / n_tr), 1.0)
+    ramp = np.ones(n)
+    m = min(n, n_tr - first_sample)          # samples with index < n_tr
+    if n_tr > 0 and m > 0:
+        ramp[:m] = np.sin(0.5 * np.pi * np.arange(first_sample, first_sample + m) / n_tr)
+    return ramp
 
 
 class Simulator:

@@ -173,8 +173,9 @@ def plot_maps(rows: list[dict], path: Path, vowels, pressures, levels) -> None:
                     ax.clabel(cs, fontsize=6, fmt="%d")
                 except (ValueError, TypeError):
                     pass
-            ax.set_xlim(lv[0] - 0.05, lv[-1] + 0.05)
-            ax.set_ylim(lv[0] - 0.05, lv[-1] + 0.05)
+            h = 0.5 * (lv[1] - lv[0]) if lv.size > 1 else 0.05
+            ax.set_xlim(lv[0] - h, lv[-1] + h)
+            ax.set_ylim(lv[0] - h, lv[-1] + h)
             ax.set_aspect("equal")
             ax.tick_params(labelsize=7)
             if a == 0:
@@ -183,7 +184,7 @@ def plot_maps(rows: list[dict], path: Path, vowels, pressures, levels) -> None:
                 ax.set_ylabel(f"{IPA[v]}\n$a_{{TA}}$", fontsize=9)
             if a == nv - 1:
                 ax.set_xlabel("$a_{CT}$", fontsize=9)
-    cb = fig.colorbar(im, ax=axes, shrink=0.6, location="right")
+    cb = fig.colorbar(im, ax=axes, shrink=0.35, location="right")
     cb.set_label("f0 [Hz] (blank: not periodic)")
     fig.suptitle("f0 maps (M1 on $A_g$, last 200 ms of 0.6 s), $a_{LCA}=a_{IA}=0.5$, $a_{PCA}=0$", fontsize=11)
     fig.savefig(str(path), dpi=100)

@@ -62,7 +62,9 @@ def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int
         from stable_baselines3.common.monitor import Monitor
         import larynx_env.envs  # noqa: F401  (registers the ids)
         env = gym.make(env_id, task_options=task_cfg or None, **env_cfg)
-        env = RescaleAction(env, -1.0, 1.0)
+        import numpy as np
+        n = env.action_space.shape[0]
+        env = RescaleAction(env, np.full(n, -1.0, np.float32), np.full(n, 1.0, np.float32))
         env = Monitor(env)
         env.reset(seed=seed + rank)
         env.action_space.seed(seed + rank)
@@ -127,7 +129,8 @@ def main(argv=None) -> int:
     p.add_argument("--vec", choices=VEC_MODES)
     p.add_argument("--resume", help="checkpoint .zip (its *_vecnormalize.pkl is loaded too) to continue from")
     p.add_argument("--eval-episodes", type=int, help="episodes of the final evaluation table")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (it is shown only when stdout is a terminal anyway)")
     p.add_argument("--no-eval", action="store_true", help="skip the final evaluation table")
     args = p.parse_args(argv)
 
@@ -186,7 +189,7 @@ def main(argv=None) -> int:
                                             save_vecnormalize=True))
     t0 = time.time()
     model.learn(total_timesteps=tr["total_timesteps"], callback=CallbackList(callbacks),
-                progress_bar=not args.no_progress, reset_num_timesteps=not args.resume, tb_log_name=tr["algo"])
+                progress_bar=not args.no_progress and sys.stdout.isatty(), reset_num_timesteps=not args.resume, tb_log_name=tr["algo"])
     train_s = time.time() - t0
     model.save(str(out / "model.zip"))
     if isinstance(venv, VecNormalize):

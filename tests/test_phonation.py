@@ -327,10 +327,8 @@ N10 = int(round(0.01 * FS))
     (dict(activation=[0.5, 0.5, 0.0, 0.1, 1.5]), "activation"),
     (dict(activation=[0.5, -0.1, 0.0, 0.1, 0.2]), "activation"),
     (dict(activation=[np.nan, 0.5, 0.0, 0.1, 0.2]), "activation"),
-    pytest.param(dict(activation="abc"), "activation", marks=pytest.mark.xfail(
-        reason="validation.activation_schedule: np.asarray(str, dtype=float) raises a bare "
-               "'could not convert string to float' ValueError that does not name the parameter",
-        strict=False)),
+    (dict(activation="abc"), "activation"),
+    (dict(activation={"LCA": "x"}), "activation"),
     (dict(activation=np.zeros((N10, 4))), "activation"),
     (dict(activation=np.zeros((N10 + 3, 5))), "activation"),
     (dict(activation={"LCA": 0.5, "XYZ": 0.2}), "activation"),
