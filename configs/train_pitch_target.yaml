@@ -5,7 +5,7 @@ env: {}            # EnvConfig fields (control_period, vowel, noise, ...); defau
 task: {}           # task options (f0_range, weights, ...); defaults here
 train:
   algo: ppo
-  total_timesteps: 150000
+  total_timesteps: 300000
   n_envs: 8
   vec: dummy       # dummy | subproc | native
   normalize_obs: true

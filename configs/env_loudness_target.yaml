@@ -1,0 +1,32 @@
+# Larynx/LoudnessTarget-v0: Reach a target far-field SPL (dB at ``spl_distance``) with the lung pressure as 6th action.
+# Defaults of the code, written by scripts/env_tables.py --write-configs.
+# Load with larynx_env.envs.make_from_config(path); training configs reuse the
+# env: and task: sections (and add train:). Unknown keys raise an error naming them.
+env:
+  id: Larynx/LoudnessTarget-v0
+  control_period: 0.01   # s per env step (0.01 s = 441 samples)
+  episode_length: 0.5   # s until truncation (null: the task's default)
+  window: 0.04   # s, analysis window of the observation features
+  action_mode: absolute   # absolute | delta
+  max_delta: 0.05   # largest change per step in delta mode
+  interpolation: hold   # hold | ramp (actions within a step)
+  vowel: A   # vocal tract: i I e E AE V A O o U u none
+  noise: true   # aspiration noise during episodes
+  start: phonating   # phonating (cached warm-up) | rest
+  warmup: 0.5   # s of noise-free warm-up at the initial activation
+  ps_min: 0.0   # Pa, lung pressure at 6th action = 0 (breathing tasks)
+  ps_max: 2500.0   # Pa, lung pressure at 6th action = 1 (breathing tasks)
+  params: null   # tissue parameter set (null: Alzamendi2020)
+  spl_distance: 0.3   # m, distance of the far-field SPL feature
+task:
+  initial_activation: [0.5, 0.5, 0.0, 0.2, 0.3]   # LCA, IA, PCA, CT, TA at the warm-up and reset
+  initial_lung_pressure: 1400.0   # Pa, lung pressure of the warm-up and reset
+  spl_range: [70.0, 95.0]   # dB (far field), target SPL drawn uniformly
+  tol_db: 0.5   # dB of full loudness reward
+  margin_db: 4.0   # dB beyond tol_db where 'loudness' falls to 0.1
+  coarse_margin_db: 15.0   # the same for 'loudness_coarse'
+  success_db: 2.0   # dB: info['success'] threshold
+  weights:   # reward = sum of weight * term (terms in [0, 1])
+    loudness: 0.6   # tolerance of the SPL error: 1 within tol_db (0.5 dB), 0.1 at 4 dB more
+    loudness_coarse: 0.4   # the same with a 15 dB margin
+    effort: -0.05   # mean squared activation

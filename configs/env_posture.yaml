@@ -1,0 +1,28 @@
+# Larynx/Posture-v0: Reach a posture drawn per episode (no phonation: fast, for quick RL tests).
+# Defaults of the code, written by scripts/env_tables.py --write-configs.
+# Load with larynx_env.envs.make_from_config(path); training configs reuse the
+# env: and task: sections (and add train:). Unknown keys raise an error naming them.
+env:
+  id: Larynx/Posture-v0
+  control_period: 0.01   # s per env step (0.01 s = 441 samples)
+  episode_length: 0.5   # s until truncation (null: the task's default)
+  window: 0.04   # s, analysis window of the observation features
+  action_mode: absolute   # absolute | delta
+  max_delta: 0.05   # largest change per step in delta mode
+  interpolation: hold   # hold | ramp (actions within a step)
+  vowel: A   # vocal tract: i I e E AE V A O o U u none
+  noise: true   # aspiration noise during episodes
+  start: phonating   # phonating (cached warm-up) | rest
+  warmup: 0.5   # s of noise-free warm-up at the initial activation
+  ps_min: 0.0   # Pa, lung pressure at 6th action = 0 (breathing tasks)
+  ps_max: 2500.0   # Pa, lung pressure at 6th action = 1 (breathing tasks)
+  params: null   # tissue parameter set (null: Alzamendi2020)
+  spl_distance: 0.3   # m, distance of the far-field SPL feature
+task:
+  initial_activation: [0.2, 0.2, 0.1, 0.2, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
+  strain_tol: 1.0   # % strain of full reward
+  vp_tol: 5.0   # % VP distance of full reward
+  weights:   # reward = sum of weight * term (terms in [0, 1])
+    strain: 0.5   # tolerance of the strain error (1 % bounds, 10 % margin)
+    vp_distance: 0.5   # tolerance of the VP-distance error (5 % bounds, 40 % margin)
+    effort: -0.05   # mean squared activation

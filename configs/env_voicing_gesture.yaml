@@ -1,0 +1,31 @@
+# Larynx/VoicingGesture-v0: Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
+# Defaults of the code, written by scripts/env_tables.py --write-configs.
+# Load with larynx_env.envs.make_from_config(path); training configs reuse the
+# env: and task: sections (and add train:). Unknown keys raise an error naming them.
+env:
+  id: Larynx/VoicingGesture-v0
+  control_period: 0.01   # s per env step (0.01 s = 441 samples)
+  episode_length: 1.2   # s until truncation (null: the task's default)
+  window: 0.04   # s, analysis window of the observation features
+  action_mode: absolute   # absolute | delta
+  max_delta: 0.05   # largest change per step in delta mode
+  interpolation: hold   # hold | ramp (actions within a step)
+  vowel: A   # vocal tract: i I e E AE V A O o U u none
+  noise: true   # aspiration noise during episodes
+  start: phonating   # phonating (cached warm-up) | rest
+  warmup: 0.5   # s of noise-free warm-up at the initial activation
+  ps_min: 0.0   # Pa, lung pressure at 6th action = 0 (breathing tasks)
+  ps_max: 2500.0   # Pa, lung pressure at 6th action = 1 (breathing tasks)
+  params: null   # tissue parameter set (null: Alzamendi2020)
+  spl_distance: 0.3   # m, distance of the far-field SPL feature
+task:
+  lung_pressure: 800.0   # Pa, fixed lung pressure
+  initial_activation: [0.0, 0.0, 0.0, 0.1, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
+  h_duration: 0.15   # s of each voiceless /h/ segment (before jitter)
+  vowel_duration: 0.25   # s of each voiced segment (before jitter)
+  n_syllables: 3   # number of /h/ + vowel pairs
+  jitter: 0.3   # relative jitter of each segment duration
+  weights:   # reward = sum of weight * term (terms in [0, 1])
+    voicing_match: 0.8   # voicing strength follows the voiced/voiceless schedule
+    abduction: 0.2   # glottis open (A_g,min >= 5 mm^2) in the voiceless segments
+    effort: -0.05   # mean squared activation
