@@ -365,46 +365,72 @@ def f0_refined(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000
     fmax = _check_fs(fmax, "fmax")
     if not fmin < fmax:
         raise ValueError(f"fmin must be smaller than fmax, got fmin={fmin}, fmax={fmax}")
-    L = x.size
+    f0, strength = f0_refined_batch(x[None, :], fs, fmin, fmax, threshold)
+    return float(f0[0]), float(strength[0])
+
+
+def f0_refined_batch(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000.0,
+                     threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`f0_refined` of every row of ``x`` (B, L) at once (no input checks).
+
+    Each row gets exactly the result of :func:`f0_refined` on it (that function calls
+    this one with B = 1), so batched environments observe the same values as single ones.
+
+    Returns
+    -------
+    (f0, strength) : float64 arrays of shape (B,).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    B, L = x.shape
+    f0 = np.zeros(B)
+    strength = np.zeros(B)
     lag_lo = max(2, int(math.floor(fs / fmax)))
-    lag_hi = int(math.ceil(fs / fmin))
-    # need at least lag + 1 neighbour with a reasonable overlap (>= lag samples)
-    lag_hi = min(lag_hi, L // 2)
+    lag_hi = min(int(math.ceil(fs / fmin)), L // 2)
     if lag_hi - lag_lo < 2:
-        return 0.0, 0.0
-    xc = x - np.mean(x)
+        return f0, strength
+    xc = x - np.mean(x, axis=1, keepdims=True)
     e = xc * xc
-    etot = float(np.sum(e))
-    scale = float(np.max(np.abs(x)))
-    if etot <= 0.0 or etot <= (1e-12 * scale) ** 2 * L:
-        return 0.0, 0.0
-    cs = np.concatenate(([0.0], np.cumsum(e)))
-    lags = np.arange(lag_lo - 1, lag_hi + 2)          # with one neighbour each side
-    num = _autocorr_fft(xc)[lags]
-    e0 = cs[L - lags]                                 # energy of x[0 .. L-1-l]
-    e1 = etot - cs[lags]                              # energy of x[l .. L-1]
+    etot = np.sum(e, axis=1)
+    scale = np.max(np.abs(x), axis=1)
+    live = ~((etot <= 0.0) | (etot <= (1e-12 * scale) ** 2 * L))
+    if not np.any(live):
+        return f0, strength
+    cs = np.concatenate((np.zeros((B, 1)), np.cumsum(e, axis=1)), axis=1)
+    lags = np.arange(lag_lo - 1, lag_hi + 2)               # with one neighbour each side
+    nfft = _sfft.next_fast_len(2 * L - 1, real=True)
+    spec = _sfft.rfft(xc, nfft, axis=1)
+    num = _sfft.irfft(spec.real**2 + spec.imag**2, nfft, axis=1)[:, lags]
+    e0 = cs[:, L - lags]                                    # energy of x[0 .. L-1-l]
+    e1 = etot[:, None] - cs[:, lags]                        # energy of x[l .. L-1]
     den = np.sqrt(np.maximum(e0, 0.0) * np.maximum(e1, 0.0))
-    r = np.where(den > 1e-300, num / np.where(den > 1e-300, den, 1.0), 0.0)
+    ok = den > 1e-300
+    r = np.where(ok, num / np.where(ok, den, 1.0), 0.0)
     # local maxima strictly inside (so three samples exist around each)
-    mid = r[1:-1]
-    is_pk = (mid >= r[:-2]) & (mid > r[2:])
-    pk = np.flatnonzero(is_pk) + 1                    # index in r
-    if pk.size == 0:
-        return 0.0, float(np.clip(np.max(r[1:-1]), 0.0, 1.0))
-    rmax = np.max(r[pk])
-    if not rmax > 0.0:                                # no positive correlation peak: unvoiced
-        return 0.0, 0.0
-    sel = int(pk[np.flatnonzero(r[pk] >= 0.9 * rmax)[0]])
-    ym, y0, yp = r[sel - 1], r[sel], r[sel + 1]
+    mid = r[:, 1:-1]
+    is_pk = (mid >= r[:, :-2]) & (mid > r[:, 2:])
+    has_pk = np.any(is_pk, axis=1)
+    rows = np.arange(B)
+    # no peak: strength is the largest interior correlation, f0 = 0
+    no_pk = live & ~has_pk
+    strength[no_pk] = np.clip(np.max(mid[no_pk], axis=1), 0.0, 1.0) if np.any(no_pk) else 0.0
+    rmax = np.max(np.where(is_pk, mid, -np.inf), axis=1)
+    cand = live & has_pk & (rmax > 0.0)                     # no positive peak: unvoiced, strength 0
+    if not np.any(cand):
+        return f0, strength
+    first = np.argmax(is_pk & (mid >= 0.9 * rmax[:, None]), axis=1)
+    sel = first + 1                                         # index in r
+    ym, y0, yp = r[rows, sel - 1], r[rows, sel], r[rows, sel + 1]
     den2 = ym - 2.0 * y0 + yp
-    delta = 0.5 * (ym - yp) / den2 if den2 < 0.0 else 0.0
-    delta = float(np.clip(delta, -0.5, 0.5))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = np.where(den2 < 0.0, 0.5 * (ym - yp) / np.where(den2 < 0.0, den2, 1.0), 0.0)
+    delta = np.clip(delta, -0.5, 0.5)
     peak = y0 - 0.25 * (ym - yp) * delta
-    strength = float(np.clip(peak, 0.0, 1.0))
-    if strength < threshold:
-        return 0.0, strength
-    lag = float(lags[sel]) + delta
-    return float(fs / lag), strength
+    st = np.clip(peak, 0.0, 1.0)
+    voiced = cand & (st >= threshold)
+    strength[cand] = st[cand]
+    lag = lags[sel] + delta
+    f0[voiced] = fs / lag[voiced]
+    return f0, strength
 
 
 # ---------------------------------------------------------------------------
