@@ -10,7 +10,10 @@ __all__ = ["Agent", "ConstantAgent", "RandomAgent", "FeedbackAgent", "ACTIVATION
            "load_policy"]
 
 
-def load_policy(path, env=None, deterministic: bool = True):
-    """Load a trained SB3 policy as an :class:`Agent` (needs the ``train`` extra)."""
+def load_policy(path, env, deterministic: bool = True):
+    """Load a trained SB3 policy (run directory or model .zip) as an :class:`Agent` acting in ``env``.
+
+    Needs the ``train`` extra.
+    """
     from .sb3 import SB3Agent
     return SB3Agent.load(path, env=env, deterministic=deterministic)

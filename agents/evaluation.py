@@ -89,8 +89,11 @@ def evaluate(env, agent, episodes: int = 20, seed: int = 1000, final_steps: int 
     if episodes < 1:
         raise ValueError(f"episodes: must be >= 1, got {episodes}")
     per = [run_episode(env, agent, seed=seed + k).summary(final_steps) for k in range(episodes)]
-    keys = per[0].keys()
-    summary = {k: float(np.nanmean([p.get(k, np.nan) for p in per])) for k in keys}
+    keys = list(dict.fromkeys(k for p in per for k in p))
+    summary = {}
+    for k in keys:
+        v = np.array([p.get(k, np.nan) for p in per], dtype=float)
+        summary[k] = float(np.mean(v[np.isfinite(v)])) if np.any(np.isfinite(v)) else float("nan")
     summary["success_rate"] = summary.pop("success")
     summary["episodes"] = episodes
     return summary, per

@@ -65,6 +65,9 @@ class SB3Agent(Agent):
 
     @classmethod
     def load(cls, path, env, deterministic: bool = True):
+        """Load a model and its VecNormalize statistics for acting in ``env`` (required)."""
+        if env is None:
+            raise ValueError("env: the environment the policy acts in is required")
         import pickle
         model_file, stats_file, algo = find_model_files(path)
         model = _algo_class(algo).load(str(model_file), device="cpu")

@@ -8,12 +8,7 @@ import numpy as np
 
 from .base import Agent
 
-#: the paper's Table 2 activation sets (LCA, IA, PCA, CT, TA)
-ACTIVATION_SETS = {
-    "I": (0.50, 0.50, 0.00, 0.10, 0.25),
-    "II": (0.40, 0.40, 0.00, 0.15, 0.40),
-    "III": (0.80, 0.80, 0.20, 0.25, 0.60),
-}
+from larynx_env.presets import ACTIVATION_SETS  # the paper's Table 2 sets
 
 
 def _absolute_mode(env) -> bool:
@@ -96,7 +91,7 @@ class FeedbackAgent(Agent):
     * Feedforward: at construction it computes, for the env's vowel, a steady-state map of
       f0 and far-field SPL over a "pitch command" u in [0, 1] (CT = u, TA = ta_base +
       ta_gain (u - u0), by default TA fixed at 0.4; LCA = IA = ``adduction``, PCA = 0) and over lung pressure (a few
-      0.6 s noise-free simulations, cached). At reset and whenever a target changes, it
+      1.0 s noise-free simulations, cached). At reset and whenever a target changes, it
       inverts the map: u from the target f0, then the lung pressure from the target SPL.
     * Feedback: integral trims on the observed errors, u += k_pitch * (f0 error in
       semitones) and lung += k_spl * (SPL error in dB) per step, applied after a settling

@@ -22,15 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .presets import ACTIVATION_SETS
+
 __all__ = ["main", "TABLE2_SETS", "parse_activation", "MEASURE_UNITS", "format_measures",
            "plot_result", "plot_spectrogram"]
 
 #: Table 2 activation sets [LCA, IA, PCA, CT, TA] (MODEL.md §11.2)
-TABLE2_SETS = {
-    "I": (0.50, 0.50, 0.00, 0.10, 0.25),
-    "II": (0.40, 0.40, 0.00, 0.15, 0.40),
-    "III": (0.80, 0.80, 0.20, 0.25, 0.60),
-}
+TABLE2_SETS = ACTIVATION_SETS
 
 #: display units of the entries of :func:`larynx_env.measures`
 MEASURE_UNITS = {

@@ -48,9 +48,9 @@ def write_table(results: dict, stem: Path) -> None:
     stem.parent.mkdir(parents=True, exist_ok=True)
     clean = {a: {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
              for a, r in results.items()}
-    stem.with_suffix(".json").write_text(json.dumps(clean, indent=2))
+    (stem.parent / (stem.name + ".json")).write_text(json.dumps(clean, indent=2))
     cols = columns(results)
-    with stem.with_suffix(".csv").open("w", newline="") as fh:
+    with (stem.parent / (stem.name + ".csv")).open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["agent"] + cols)
         for a, r in results.items():

@@ -40,10 +40,8 @@ if str(ROOT) not in sys.path:
 
 from tqdm import tqdm  # noqa: E402
 
-SETS = {"I": (0.50, 0.50, 0.00, 0.10, 0.25),
-        "II": (0.40, 0.40, 0.00, 0.15, 0.40),
-        "III": (0.80, 0.80, 0.20, 0.25, 0.60)}
-TABLE3_VOWELS = ("AE", "V", "A", "e", "E", "I", "i", "o", "u", "U")
+from larynx_env.presets import ACTIVATION_SETS as SETS  # noqa: E402
+from larynx_env.vocal_tracts import TABLE3_VOWELS  # noqa: E402
 IPA = {"AE": "æ", "V": "ʌ", "A": "ɑ", "e": "e", "E": "ɛ", "I": "ɪ", "i": "i", "o": "o", "u": "u", "U": "ʊ"}
 
 #: (key, label, unit) of the Table 3 rows
