@@ -1,9 +1,9 @@
 # Larynx/VoicingGesture-v0: Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
 # Defaults of the code, written by scripts/env_tables.py --write-configs.
-# Load with larynx_env.envs.make_from_config(path); training configs reuse the
-# env: and task: sections (and add train:). Unknown keys raise an error naming them.
-env:
-  id: Larynx/VoicingGesture-v0
+# Load with larynx_env.envs.make_from_config(path); training configs reuse env_id and
+# the env: and task: sections (and add train:). Unknown keys raise an error naming them.
+env_id: Larynx/VoicingGesture-v0
+env:   # EnvConfig fields (gymnasium.make keyword arguments)
   control_period: 0.01   # s per env step (0.01 s = 441 samples)
   episode_length: 1.2   # s until truncation (null: the task's default)
   window: 0.04   # s, analysis window of the observation features
@@ -18,7 +18,7 @@ env:
   ps_max: 2500.0   # Pa, lung pressure at 6th action = 1 (breathing tasks)
   params: null   # tissue parameter set (null: Alzamendi2020)
   spl_distance: 0.3   # m, distance of the far-field SPL feature
-task:
+task:   # task options (the task's Config fields)
   lung_pressure: 800.0   # Pa, fixed lung pressure
   initial_activation: [0.0, 0.0, 0.0, 0.1, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   h_duration: 0.15   # s of each voiceless /h/ segment (before jitter)

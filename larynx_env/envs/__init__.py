@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from .config import EnvConfig
+from .config import EnvConfig, env_args_from_config, load_yaml, make_from_config
 from .larynx import LarynxEnv
 from .tasks import TASKS, make_task
 
@@ -20,4 +20,5 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["LarynxEnv", "EnvConfig", "ENV_IDS", "TASKS", "make_task", "register_envs"]
+__all__ = ["LarynxEnv", "EnvConfig", "ENV_IDS", "TASKS", "make_task", "register_envs", "make_from_config",
+           "env_args_from_config", "load_yaml"]

@@ -1,12 +1,15 @@
 """Environment configuration: defaults, validation and YAML loading."""
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from ..vocal_tracts import canonical_vowel
 
 ACTION_MODES = ("absolute", "delta")
+_NUMBER_FIELDS = ("control_period", "episode_length", "window", "max_delta", "warmup", "ps_min", "ps_max",
+                  "spl_distance")
 INTERPOLATIONS = ("hold", "ramp")
 STARTS = ("phonating", "rest")
 
@@ -18,16 +21,15 @@ class EnvConfig:
     Attributes
     ----------
     control_period : float
-        Seconds per env step (default 0.01 = 441 samples); a multiple of 5 samples.
+        Seconds per env step (default 0.01 = 441 samples at 44.1 kHz), rounded to whole samples (to a multiple of 5 samples for Posture-v0).
     episode_length : float or None
-        Seconds until truncation (default: the task's, 0.5 s for all but VoicingGesture-v0).
+        Seconds until truncation (default null: the task's, 0.5 s; 1.2 s for VoicingGesture-v0).
     window : float
-        Analysis window of the observation features, s (default 0.04); >= control_period.
+        Analysis window of the observation features, s (default 0.04; at least one control period).
     action_mode : {"absolute", "delta"}
         Absolute activations in [0, 1], or changes in [-1, 1] scaled by ``max_delta``.
     max_delta : float
-        Largest change per step in ``"delta"`` mode (activation units, and the same
-        fraction of the lung-pressure range).
+        Largest change per step in ``"delta"`` mode (activation units, and the same fraction of the lung-pressure range).
     interpolation : {"hold", "ramp"}
         Hold the new action over the step, or ramp linearly from the previous one.
     vowel : str
@@ -35,15 +37,15 @@ class EnvConfig:
     noise : bool
         Aspiration noise during episodes (the warm-up is noise-free and cached).
     start : {"phonating", "rest"}
-        Start from the cached warm-up steady state, or from the cadaveric rest posture.
+        Start from the cached warm-up steady state, or from the rest posture (S0) with the lung-pressure onset ramp.
     warmup : float
-        Warm-up duration, s (default 0.5), with the task's initial activation.
+        Warm-up duration, s (default 0.5), at the task's initial activation and lung pressure.
     ps_min, ps_max : float
-        Lung-pressure range (Pa) mapped from the 6th action entry in [0, 1].
+        Lung-pressure range (Pa) mapped from the 6th action entry in [0, 1] (default 0–2500 Pa).
     params : str or None
-        Tissue parameter set.
+        Tissue stress parameter set (default null = ``Alzamendi2020``; ``PaperTableA1``, ``Titze2006``, ``Palaparthi2019``).
     spl_distance : float
-        Distance (m) of the far-field SPL feature.
+        Distance (m) of the far-field SPL feature (default 0.3).
     """
 
     control_period: float = 0.01
@@ -65,6 +67,14 @@ class EnvConfig:
         def need(cond, key, rng):
             if not cond:
                 raise ValueError(f"{key}: invalid value {getattr(self, key)!r}; expected {rng}")
+        for f in fields(self):        # numbers: no bools, no NaN
+            v = getattr(self, f.name)
+            if f.name in _NUMBER_FIELDS and v is not None:
+                need(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v),
+                     f.name, "a finite number")
+                setattr(self, f.name, float(v))
+        need(self.params is None or isinstance(self.params, str), "params", "a tissue parameter set name or null")
+        need(isinstance(self.vowel, str), "vowel", "a vowel name (larynx_env.VOWELS)")
         need(isinstance(self.control_period, (int, float)) and 5 / 44100 <= self.control_period <= 1.0,
              "control_period", "seconds in [5/44100, 1]")
         need(self.episode_length is None or isinstance(self.episode_length, (int, float))
@@ -85,10 +95,12 @@ class EnvConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "EnvConfig":
+        if not isinstance(d, dict):
+            raise ValueError(f"env config: expected a mapping of EnvConfig fields, got {d!r}")
         names = {f.name for f in fields(cls)}
         bad = [k for k in d if k not in names]
         if bad:
-            raise ValueError(f"env config: unknown key(s) {bad}; valid: {sorted(names)}")
+            raise ValueError(f"unknown env config key(s) {bad}; valid: {sorted(names)}")
         return cls(**d)
 
     def to_dict(self) -> dict:
@@ -96,7 +108,7 @@ class EnvConfig:
 
 
 def load_yaml(path) -> dict:
-    """Read a YAML config file into a dict (``env:``, ``task:``, ``train:`` sections)."""
+    """Read a YAML config file into a dict (``env_id``, ``env:``, ``task:``, ``train:``)."""
     import yaml
     p = Path(path)
     if not p.is_file():
@@ -106,3 +118,71 @@ def load_yaml(path) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"config: {str(p)!r} must hold a mapping at the top level")
     return data
+
+
+#: top-level keys of a YAML config: ``env_id`` and the ``env:`` / ``task:`` sections;
+#: ``train:`` and ``eval:`` belong to the training and evaluation scripts and are ignored here
+CONFIG_KEYS = ("env_id", "env", "task", "train", "eval", "description")
+
+
+def env_args_from_config(config) -> tuple[str, dict]:
+    """``(env_id, kwargs)`` for ``gymnasium.make(env_id, **kwargs)`` from a config file or dict.
+
+    The config has a top-level ``env_id`` (e.g. ``Larynx/PitchTarget-v0``), an ``env:``
+    section of :class:`EnvConfig` fields and a ``task:`` section of task options (the
+    task's ``Config`` fields, including ``weights:``); both sections may be empty or
+    missing. Training configs add ``train:`` (ignored here). Unknown keys raise
+    ``ValueError`` naming them, and so do invalid values (the task options and the env
+    config are validated here; no simulation runs).
+    """
+    data = load_yaml(config) if not isinstance(config, dict) else config
+    bad = [k for k in data if k not in CONFIG_KEYS]
+    if bad:
+        raise ValueError(f"config: unknown top-level key(s) {bad}; valid: {list(CONFIG_KEYS)}")
+    env_id = data.get("env_id")
+    from . import ENV_IDS
+    if not isinstance(env_id, str) or env_id not in ENV_IDS:
+        raise ValueError(f"env_id: expected one of {', '.join(ENV_IDS)}, got {env_id!r}")
+    env = data.get("env") or {}
+    if not isinstance(env, dict):
+        raise ValueError(f"env: expected a mapping of EnvConfig fields, got {env!r}")
+    if "id" in env:
+        raise ValueError("env: unknown key 'id' (the env id is the top-level key env_id)")
+    try:
+        EnvConfig.from_dict(env)
+    except ValueError as exc:
+        raise ValueError(f"config env: {exc}") from None
+    task = data.get("task") or {}
+    if not isinstance(task, dict):
+        raise ValueError(f"task: expected a mapping of task options, got {task!r}")
+    from .tasks import make_task
+    name = env_id.split("/", 1)[1].rsplit("-v", 1)[0]
+    try:
+        make_task(name, **task)
+    except ValueError as exc:
+        raise ValueError(f"config task: {exc}") from None
+    kwargs = dict(env)
+    if task:
+        kwargs["task_options"] = dict(task)
+    return env_id, kwargs
+
+
+def make_from_config(config, render_mode=None, **overrides):
+    """Build the environment described by a YAML config file (path) or an equivalent dict.
+
+    The config holds ``env_id``, ``env:`` and ``task:`` (see :func:`env_args_from_config`);
+    training configs (with ``train:``) work as well. ``overrides`` replace entries of the
+    ``env:`` section (EnvConfig fields). Returns the env made by ``gymnasium.make`` (with
+    its standard wrappers).
+
+    Example::
+
+        env = make_from_config("configs/env_pitch_target.yaml", episode_length=1.0)
+    """
+    import gymnasium as gym
+    data = load_yaml(config) if not isinstance(config, dict) else dict(config)
+    if overrides:
+        env = data.get("env")
+        data["env"] = {**(env if isinstance(env, dict) else {}), **overrides}
+    env_id, kwargs = env_args_from_config(data)
+    return gym.make(env_id, render_mode=render_mode, **kwargs)

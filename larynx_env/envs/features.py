@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy import fft as _sfft
 
 from .. import layout as L
 from ..constants import FS, RHO
@@ -17,6 +19,13 @@ from ..measures import f0_refined
 
 P_REF = 2.0e-5          # Pa
 VOICING_THRESHOLD = 0.5
+#: A_g peak-to-peak (mm²) below which the window does not count as oscillating: the
+#: voicing strength is multiplied by a gate rising linearly from 0 at ``AG_PP_GATE[0]``
+#: to 1 at ``AG_PP_GATE[1]``. With aspiration noise on, a non-oscillating glottis jitters
+#: at the folds' resonance with A_g peak-to-peak up to ~0.8 mm² and a normalised
+#: autocorrelation of 0.5-0.9 (it would pass for voice); self-sustained oscillation has
+#: peak-to-peak >= ~1.8 mm² even at 300 Pa (see docs/environments.md).
+AG_PP_GATE = (0.6, 1.2)
 
 
 @dataclass(frozen=True)
@@ -39,7 +48,8 @@ PHONATION_FEATURES = (
     Feature("mfdr", "L/s^2", 0.0, 20000.0, "maximum flow declination rate, max(-dU/dt)"),
     Feature("f0", "Hz", 0.0, 1000.0, "fundamental frequency of A_g (0 when unvoiced); normalised "
             "autocorrelation peak refined by parabolic interpolation"),
-    Feature("voicing", "-", 0.0, 1.0, "voicing strength: normalised autocorrelation at the f0 peak"),
+    Feature("voicing", "-", 0.0, 1.0, "voicing strength: normalised autocorrelation of A_g at the f0 peak, "
+            "gated to 0 when A_g peak-to-peak < 0.6 mm^2 (full above 1.2 mm^2); voiced when >= 0.5"),
     Feature("spl", "dB", 0.0, 150.0, "far-field SPL (free-field monopole from the lip flow) at the "
             "configured distance (default 0.3 m)"),
     Feature("h1h2", "dB", -40.0, 60.0, "H1-H2 of the glottal flow spectrum (0 when unvoiced)"),
@@ -63,31 +73,58 @@ ACTIVATION_FEATURES = tuple(
 LUNG_FEATURE = Feature("lung_pressure", "kPa", 0.0, 10.0, "current lung pressure P_L")
 
 
-def _clip(v: float, f: Feature) -> float:
-    if not math.isfinite(v):
-        v = 0.0
-    return min(max(v, f.low), f.high)
+@lru_cache(maxsize=8)
+def _hann(n: int) -> np.ndarray:
+    w = np.hanning(n)
+    w.flags.writeable = False
+    return w
+
+
+@lru_cache(maxsize=8)
+def _nfft(n: int) -> int:
+    return int(_sfft.next_fast_len(2 * n, real=True))
+
+
+def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
+    """Largest magnitude of ``su`` within fc ± bw, refined by parabolic interpolation in log magnitude."""
+    lo = int(max(1, math.floor((fc - bw) / df)))
+    hi = int(min(su.size - 2, math.ceil((fc + bw) / df)))
+    if hi < lo:
+        return 0.0
+    k = lo + int(np.argmax(su[lo:hi + 1]))
+    a, b, c = float(su[k - 1]), float(su[k]), float(su[k + 1])
+    if a > 0.0 and b > 0.0 and c > 0.0:
+        la, lb, lc = math.log(a), math.log(b), math.log(c)
+        d = la - 2.0 * lb + lc
+        if d < 0.0:
+            p = 0.5 * (la - lc) / d
+            return math.exp(lb - 0.25 * (la - lc) * p)
+    return b
 
 
 def spectrum_features(ug: np.ndarray, po: np.ndarray, f0: float, fs: float = FS):
-    """H1-H2 (dB) of the flow and the 4 kHz L/H ratio (dB) of P_o over one window."""
+    """H1-H2 (dB) of the flow and the 4 kHz L/H ratio (dB) of P_o over one window.
+
+    Hann-windowed spectra zero-padded to about twice the window; H1 and H2 are the
+    largest magnitudes within ±30 % of f0 and 2 f0, refined by parabolic interpolation
+    of the log magnitude (within ~0.1 dB of a 4x-padded peak search).
+    """
     n = ug.size
-    w = np.hanning(n)
-    nfft = 1 << int(math.ceil(math.log2(4 * n)))
+    w = _hann(n)
+    nfft = _nfft(n)
     h1h2 = 0.0
-    if f0 > 0.0:
-        su = np.abs(np.fft.rfft((ug - ug.mean()) * w, nfft))
+    if f0 > 0.0:        # both spectra in one FFT call
+        spec = _sfft.rfft(np.stack(((ug - ug.mean()) * w, (po - po.mean()) * w)), nfft, axis=1)
+        su = np.abs(spec[0])
+        spo = spec[1]
         df = fs / nfft
         bw = max(0.3 * f0, 2 * df)
-
-        def peak(fc):
-            lo = int(max(1, math.floor((fc - bw) / df)))
-            hi = int(min(su.size - 1, math.ceil((fc + bw) / df)))
-            return float(np.max(su[lo:hi + 1])) if hi >= lo else 0.0
-        h1, h2 = peak(f0), peak(2 * f0)
+        h1, h2 = _peak(su, f0, bw, df), _peak(su, 2 * f0, bw, df)
         if h1 > 0 and h2 > 0:
             h1h2 = 20.0 * math.log10(h1 / h2)
-    sp = np.abs(np.fft.rfft((po - po.mean()) * w, nfft)) ** 2
+    else:
+        spo = _sfft.rfft((po - po.mean()) * w, nfft)
+    sp = spo.real ** 2 + spo.imag ** 2
     k4 = int(round(4000.0 / (fs / nfft)))
     lo_e = float(np.sum(sp[1:k4]))
     hi_e = float(np.sum(sp[k4:]))
@@ -106,14 +143,21 @@ def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, 
     f0, voicing = f0_refined(ag, fs, fmin=50.0, fmax=1000.0, threshold=VOICING_THRESHOLD)
     if f0 == 0.0 and voicing >= VOICING_THRESHOLD:
         voicing = 0.0          # high correlation but no periodicity peak: a slow drift, not voice
+    ag_max, ag_min = float(ag.max()), float(ag.min())
+    lo, hi = AG_PP_GATE
+    gate = min(1.0, max(0.0, ((ag_max - ag_min) * 1e6 - lo) / (hi - lo)))
+    if gate < 1.0:
+        voicing *= gate        # noise-driven jitter of a non-oscillating glottis is not voice
+        if voicing < VOICING_THRESHOLD:
+            f0 = 0.0
     dudt = np.diff(win[:, L.OUT_ULIPS]) * fs
     p_far = RHO / (4.0 * math.pi * distance) * dudt
     rms = math.sqrt(float(np.mean(p_far * p_far)))
     spl = 20.0 * math.log10(rms / P_REF) if rms > 0 else 0.0
     h1h2, lh = spectrum_features(ug, po, f0, fs)
     return {
-        "ag_max": float(ag.max()) * 1e6,
-        "ag_min": float(ag.min()) * 1e6,
+        "ag_max": ag_max * 1e6,
+        "ag_min": ag_min * 1e6,
         "ag_mean": float(ag.mean()) * 1e6,
         "a_pgo": float(win[-1, L.OUT_APGO]) * 1e6,
         "dc_flow": float(ug.min()) * 1e6,
@@ -141,6 +185,26 @@ def posture_features(state: np.ndarray, x02_rest: float) -> dict:
     }
 
 
+class Packer:
+    """Packs feature dicts into float32 observation vectors of a fixed feature list."""
+
+    def __init__(self, features):
+        self.names = tuple(f.name for f in features)
+        self.low = np.array([f.low for f in features], dtype=np.float64)
+        self.high = np.array([f.high for f in features], dtype=np.float64)
+
+    def __call__(self, *dicts) -> np.ndarray:
+        """Values looked up in ``dicts`` in turn (missing -> 0), NaN -> 0, clipped to the bounds."""
+        def get(k):
+            for d in dicts:
+                if k in d:
+                    return d[k]
+            return 0.0
+        v = np.array([get(k) for k in self.names], dtype=np.float64)
+        v[~np.isfinite(v)] = 0.0
+        return np.minimum(np.maximum(v, self.low), self.high).astype(np.float32)
+
+
 def pack(values: dict, features) -> np.ndarray:
     """float32 observation vector of ``features`` from ``values`` (clipped, NaN -> 0)."""
-    return np.array([_clip(float(values.get(f.name, 0.0)), f) for f in features], dtype=np.float32)
+    return Packer(features)(values)

@@ -9,13 +9,17 @@ from ..constants import FS, L_P, X_P, Y_P
 FRAME_SHAPE = (360, 720, 3)   # height, width, RGB
 
 
-def _glottis_outline(state):
-    """Polygons (mm) of the membranous opening and the posterior opening, right fold mirrored."""
+def _glottis_outline(state, phonation: bool = True):
+    """Polygons (mm) of the membranous opening and the posterior opening, right fold mirrored.
+
+    Without phonation (posture-only tasks) the cover masses are not simulated and the
+    membranous edge is drawn straight from the vocal process to the anterior commissure.
+    """
     x02 = state[L.X02]
     y02 = state[L.Y02]
     lg = state[L.LG]
-    xu = state[L.XU]
     du = 0.5 * max(0.0, x02)
+    xu = state[L.XU] if phonation else du
     z = np.linspace(0.0, 1.0, 30)
     w = np.maximum(0.0, xu - du + 2.0 * du * z)            # medial edge half-width (T1)
     y = L_P + (y02 - L_P) * z                               # anterior commissure at y = L_p
@@ -35,10 +39,10 @@ def render_frame(env) -> np.ndarray:
     h, w, _ = FRAME_SHAPE
     fig = Figure(figsize=(w / 100, h / 100), dpi=100)
     canvas = FigureCanvasAgg(fig)
-    gs = fig.add_gridspec(3, 2, width_ratios=(1, 1.6), left=0.07, right=0.98, top=0.9, bottom=0.12,
+    gs = fig.add_gridspec(3, 2, width_ratios=(1, 1.6), left=0.07, right=0.98, top=0.86, bottom=0.12,
                           hspace=0.35, wspace=0.25)
     ax = fig.add_subplot(gs[:, 0])
-    memb, pgo, vp, _ = _glottis_outline(env.sim.state)
+    memb, pgo, vp, _ = _glottis_outline(env.sim.state, env.task.phonation)
     ax.fill(memb[:, 0], memb[:, 1], color="#d9534f", alpha=0.8, label="membranous")
     ax.fill(pgo[:, 0], pgo[:, 1], color="#f0ad4e", alpha=0.8, label="posterior")
     ax.plot([vp[0], -vp[0]], [vp[1], vp[1]], "ko", ms=4)
@@ -50,20 +54,44 @@ def render_frame(env) -> np.ndarray:
     ax.set_ylabel("y (mm), anterior up", fontsize=7)
     ax.tick_params(labelsize=6)
     ax.set_title(f"t = {env.time * 1e3:.0f} ms", fontsize=8)
-    win = env._win
-    t = (np.arange(win.shape[0]) - win.shape[0]) / FS * 1e3
-    rows = ((L.OUT_AG, 1e6, "A_g (mm²)"), (L.OUT_U, 1e6, "U_g (mL/s)"), (L.OUT_PO, 1.0, "P_o (Pa)"))
-    for i, (col, scale, label) in enumerate(rows):
-        a = fig.add_subplot(gs[i, 1])
-        a.plot(t, win[:, col] * scale, lw=0.8)
-        a.set_ylabel(label, fontsize=7)
-        a.tick_params(labelsize=6)
-        if i < 2:
-            a.set_xticklabels([])
-    a.set_xlabel("time (ms)", fontsize=7)
     f = env._feats
-    fig.suptitle(f"{env.task.name}: f0 {f.get('f0', 0):.0f} Hz, SPL {f.get('spl', 0):.0f} dB, "
-                 f"strain {f.get('strain', 0):.1f} %", fontsize=8)
+    targets = env.task.current_targets(env.time) if env.task.targets or not env.task.fixed_targets else {}
+    if env.task.phonation:
+        win = env._win
+        t = (np.arange(win.shape[0]) - win.shape[0]) / FS * 1e3
+        rows = ((L.OUT_AG, 1e6, "A_g (mm²)"), (L.OUT_U, 1e6, "U_g (mL/s)"), (L.OUT_PO, 1.0, "P_o (Pa)"))
+        for i, (col, scale, label) in enumerate(rows):
+            a = fig.add_subplot(gs[i, 1])
+            a.plot(t, win[:, col] * scale, lw=0.8)
+            a.set_ylabel(label, fontsize=7)
+            a.tick_params(labelsize=6)
+            if i < 2:
+                a.set_xticklabels([])
+        a.set_xlabel("time (ms)", fontsize=7)
+        title = (f"{env.task.name}: f0 {f.get('f0', 0):.0f} Hz, SPL {f.get('spl', 0):.0f} dB, "
+                 f"strain {f.get('strain', 0):.1f} %, P_L {env._ps / 1e3:.2f} kPa")
+    else:
+        a = fig.add_subplot(gs[:2, 1])
+        names = ("LCA", "IA", "PCA", "CT", "TA")
+        a.bar(names, env._act, color="#5b8ff9")
+        a.set_ylim(0, 1)
+        a.set_ylabel("activation", fontsize=7)
+        a.tick_params(labelsize=6)
+        b = fig.add_subplot(gs[2, 1])
+        b.axis("off")
+        lines = [f"strain {f.get('strain', 0):.1f} %   VP distance {f.get('vp_distance', 0):.0f} %"]
+        if targets:
+            lines.append(f"target strain {targets.get('target_strain', 0):.1f} %   "
+                         f"target VP distance {targets.get('target_vp_distance', 0):.0f} %")
+        b.text(0.0, 0.5, "\n".join(lines), fontsize=8, va="center")
+        title = f"{env.task.name}: strain {f.get('strain', 0):.1f} %, VP distance {f.get('vp_distance', 0):.0f} %"
+    tgt = ", ".join(f"{k[7:] if k.startswith('target_') else k} {v:.4g}" for k, v in targets.items())
+    fig.suptitle(title + (f"\ntargets: {tgt}" if tgt and env.task.phonation else ""), fontsize=8)
     canvas.draw()
     img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    if img.shape != FRAME_SHAPE:          # guard against backend rounding of the figure size
+        out = np.full(FRAME_SHAPE, 255, dtype=np.uint8)
+        hh, ww = min(h, img.shape[0]), min(w, img.shape[1])
+        out[:hh, :ww] = img[:hh, :ww]
+        img = out
     return img

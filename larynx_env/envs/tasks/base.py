@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..features import Feature
+from .common import check_activation, check_number
 
 
 @dataclass(frozen=True)
@@ -51,22 +52,55 @@ class Task:
         initial_lung_pressure: float = 1400.0   # Pa, warm-up pressure with breathing control
         weights: dict = field(default_factory=dict)
 
+    #: whether ``reset(options={"targets": ...})`` / :meth:`set_targets` can fix the targets
+    #: (False for tasks whose targets follow a schedule drawn per episode)
+    fixed_targets = True
+
     def __init__(self, **options):
         names = {f.name for f in fields(self.Config)}
         bad = [k for k in options if k not in names]
         if bad:
             raise ValueError(f"task option(s) {bad} not understood by {self.name}; valid: {sorted(names)}")
         self.config = self.Config(**options)
+        self.validate()
         w = dict(self.default_weights())
         unknown = [k for k in self.config.weights if k not in w]
         if unknown:
             raise ValueError(f"weights: unknown reward term(s) {unknown} for {self.name}; valid: {sorted(w)}")
-        w.update({k: float(v) for k, v in self.config.weights.items()})
+        w.update({k: check_number(f"weights.{k}", v) for k, v in self.config.weights.items()})
         self.weights = w
-        a0 = np.asarray(self.config.initial_activation, dtype=float)
-        if a0.shape != (5,) or np.any(~np.isfinite(a0)) or np.any(a0 < 0) or np.any(a0 > 1):
-            raise ValueError("initial_activation: expected 5 numbers in [0, 1] (LCA, IA, PCA, CT, TA)")
         self.targets: dict[str, float] = {}
+
+    def validate(self) -> None:
+        """Check (and normalise) the options in ``self.config``; raise ``ValueError`` naming the bad one.
+
+        Subclasses extend it (calling ``super().validate()``).
+        """
+        c = self.config
+        c.lung_pressure = check_number("lung_pressure", c.lung_pressure, 0.0, 10000.0)
+        c.initial_lung_pressure = check_number("initial_lung_pressure", c.initial_lung_pressure, 0.0, 10000.0)
+        c.initial_activation = check_activation("initial_activation", c.initial_activation)
+        if c.weights is None:
+            c.weights = {}
+        if not isinstance(c.weights, dict):
+            raise ValueError(f"weights: expected a mapping of reward term -> weight, got {c.weights!r}")
+
+    def lung_policy(self, ps_min: float = 0.0, ps_max: float = 2500.0) -> str:
+        """One-line description of how the lung pressure is set (for docs and tables)."""
+        c = self.config
+        if self.controls_breathing:
+            return (f"agent: 6th action, {ps_min / 1e3:g}–{ps_max / 1e3:g} kPa "
+                    f"(warm-up at {c.initial_lung_pressure / 1e3:g} kPa)")
+        if not self.phonation:
+            return "none (posture model only)"
+        return f"fixed at {c.lung_pressure / 1e3:g} kPa"
+
+    def options(self) -> dict:
+        """The task options (``Config`` fields) as a plain dict, with the effective weights."""
+        d = {f.name: getattr(self.config, f.name) for f in fields(self.config)}
+        d = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+        d["weights"] = dict(self.weights)
+        return d
 
     # ------------------------------------------------------------------ interface
     @classmethod
@@ -103,6 +137,26 @@ class Task:
     def success(self, feats: dict, targets: dict) -> bool:
         """Whether the step meets the task's goal (for evaluation)."""
         return False
+
+    def set_targets(self, targets: dict) -> None:
+        """Fix the episode's targets (after :meth:`reset`), e.g. ``{"target_f0": 150.0}``.
+
+        Every target of the task must be given, as a finite number inside the bounds of
+        its observation feature.
+        """
+        if not self.fixed_targets:
+            raise ValueError(f"targets: {self.name} draws a schedule per episode; its targets cannot be fixed")
+        if not isinstance(targets, dict):
+            raise ValueError(f"targets: expected a mapping, got {targets!r}")
+        names = [f.name for f in self.target_features]
+        bad = [k for k in targets if k not in names]
+        missing = [k for k in names if k not in targets]
+        if bad or missing:
+            raise ValueError(f"targets: {self.name} expects exactly {names}; unknown {bad}, missing {missing}")
+        new = {}
+        for f in self.target_features:
+            new[f.name] = check_number(f"targets.{f.name}", targets[f.name], f.low, f.high)
+        self.targets = new
 
     def reset(self, rng: np.random.Generator, env) -> None:
         self.targets = self.draw_targets(rng, env)

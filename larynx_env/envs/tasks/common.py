@@ -36,8 +36,44 @@ def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def check_number(name: str, value, lo: float | None = None, hi: float | None = None, *,
+                 lo_open: bool = False, integer: bool = False) -> float:
+    """A finite number (optionally an integer) in [lo, hi] (``(lo, hi]`` with ``lo_open``)."""
+    kind = "an integer" if integer else "a number"
+    rng = ("" if lo is None and hi is None else
+           f" in {'(' if lo_open else '['}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]")
+    ok = _is_number(value) and math.isfinite(float(value))
+    if ok and integer:
+        ok = float(value) == int(value)
+    if ok:
+        v = float(value)
+        ok = (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or v <= hi)
+    if not ok:
+        raise ValueError(f"{name}: expected {kind}{rng}, got {value!r}")
+    return int(value) if integer else float(value)
+
+
 def check_range(name: str, value, lo: float, hi: float):
-    v = tuple(float(x) for x in value)
-    if len(v) != 2 or not (lo <= v[0] < v[1] <= hi):
+    """A [low, high] pair with lo <= low < high <= hi."""
+    try:
+        v = tuple(float(x) for x in value) if not isinstance(value, (str, bytes)) else ()
+    except (TypeError, ValueError):
+        v = ()
+    if len(v) != 2 or not all(math.isfinite(x) for x in v) or not (lo <= v[0] < v[1] <= hi):
         raise ValueError(f"{name}: expected [low, high] with {lo} <= low < high <= {hi}, got {value!r}")
     return v
+
+
+def check_activation(name: str, value) -> tuple:
+    """Five activations in [0, 1] (LCA, IA, PCA, CT, TA)."""
+    try:
+        a = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else np.zeros(0)
+    except (TypeError, ValueError):
+        a = np.zeros(0)
+    if a.shape != (5,) or np.any(~np.isfinite(a)) or np.any(a < 0) or np.any(a > 1):
+        raise ValueError(f"{name}: expected 5 numbers in [0, 1] (LCA, IA, PCA, CT, TA), got {value!r}")
+    return tuple(float(x) for x in a)

@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from .base import RewardTerm
-from .common import effort
+from .common import check_activation, check_number, effort
 from .loudness import PitchLoudnessTask
 
 
@@ -32,17 +32,31 @@ def pressure_for_spl_curve(activation: tuple, vowel: str, params, distance: floa
 class HyperfunctionTask(PitchLoudnessTask):
     """Reach f0 and SPL targets while penalising hyperfunctional strategies.
 
-    Goal terms as PitchLoudness-v0; penalty terms (each in [0, 1], negative weight):
+    Targets, actions (5 muscles + lung pressure) and goal terms as PitchLoudness-v0
+    (f0 100–220 Hz, SPL 75–92 dB); penalty terms, each in [0, 1] with a negative weight:
 
     | term | weight | value |
     |---|---|---|
-    | pitch, pitch_coarse, loudness, loudness_coarse | 0.3, 0.2, 0.3, 0.2 | as PitchLoudness-v0 |
+    | pitch | 0.3 | tolerance(\\|f0 error\\| in semitones, bounds (0, 0.25), margin 1.5 st) |
+    | pitch_coarse | 0.2 | the same with margin 8 st |
+    | loudness | 0.3 | tolerance(\\|SPL error\\| in dB, bounds (0, 0.5), margin 4 dB) |
+    | loudness_coarse | 0.2 | the same with margin 15 dB |
     | cocontraction_ct_ta | −0.1 | min(a_CT, a_TA): antagonistic CT/TA co-contraction |
-    | cocontraction_pca_add | −0.1 | min(a_PCA, (a_LCA + a_IA) / 2): abductor vs adductors |
-    | effort | −0.1 | mean squared activation |
-    | excess_pressure | −0.1 | (P_L − P_needed) / 1 kPa, clipped to [0, 1]; P_needed is the lung pressure giving the target SPL at the task's reference posture (a cached calibration sweep) |
-    | collision | −0.1 | peak contact pressure / ``contact_ref`` (default 10 kPa), clipped |
-    | incomplete_closure | −0.1 | DC flow / ``dc_ref`` (default 200 mL/s), clipped to [0, 1] |
+    | cocontraction_pca_add | −0.1 | min(a_PCA, (a_LCA + a_IA) / 2): abductor against adductors |
+    | effort | −0.1 | mean squared activation of the five muscles |
+    | excess_pressure | −0.1 | (P_L − P_needed) / ``pressure_ref`` (1 kPa), clipped to [0, 1]; P_needed is the lung pressure giving the target SPL at ``reference_activation`` (a cached noise-free calibration sweep over 0.3–2.5 kPa) |
+    | collision | −0.1 | peak contact pressure / ``contact_ref`` (10 kPa), clipped to [0, 1] |
+    | incomplete_closure | −0.1 | minimum glottal flow (DC flow) / ``dc_ref`` (200 mL/s), clipped to [0, 1] |
+
+    Normalisers, checked on 250 random plausible actions (LCA ≈ IA in 0.3–1, PCA 0–0.2,
+    CT, TA 0–1, P_L 0.5–2.5 kPa; 69 % voiced): the contact pressure of voiced steps
+    spans 0–12.7 kPa (median 2.9 kPa, 90th percentile 7.7 kPa), so ``collision`` spreads
+    over [0, 1]; the DC flow is ≈ 0 when the glottis closes, 10–430 mL/s for breathy
+    (incompletely closing) voice and 200–1500 mL/s for an open, non-vibrating glottis, so
+    ``incomplete_closure`` grades breathy voice and saturates for no closure. At equal
+    f0, more CT+TA co-contraction (e.g. CT/TA 0.6/0.8 instead of 0.3/0.3, both ≈ 215 Hz
+    at 1.4 kPa) raises ``cocontraction_ct_ta`` and ``effort`` and lowers the reward.
+    Success as PitchLoudness-v0.
     """
 
     name = "Hyperfunction"
@@ -64,31 +78,50 @@ class HyperfunctionTask(PitchLoudnessTask):
             RewardTerm("cocontraction_ct_ta", -0.1, "min(a_CT, a_TA)"),
             RewardTerm("cocontraction_pca_add", -0.1, "min(a_PCA, mean(a_LCA, a_IA))"),
             RewardTerm("effort", -0.1, "mean squared activation"),
-            RewardTerm("excess_pressure", -0.1, "lung pressure above what the target SPL needs"),
-            RewardTerm("collision", -0.1, "peak contact pressure of the folds"),
-            RewardTerm("incomplete_closure", -0.1, "DC (minimum) glottal flow"),
+            RewardTerm("excess_pressure", -0.1, "lung pressure above what the target SPL needs, / 1 kPa"),
+            RewardTerm("collision", -0.1, "peak contact pressure / 10 kPa"),
+            RewardTerm("incomplete_closure", -0.1, "DC (minimum) glottal flow / 200 mL/s"),
         )
+
+    def __init__(self, **options):
+        super().__init__(**options)
+        self._curve = None
+
+    def validate(self):
+        super().validate()
+        c = self.config
+        c.contact_ref = check_number("contact_ref", c.contact_ref, 0.0, 1000.0, lo_open=True)
+        c.dc_ref = check_number("dc_ref", c.dc_ref, 0.0, 10000.0, lo_open=True)
+        c.pressure_ref = check_number("pressure_ref", c.pressure_ref, 0.0, 10000.0, lo_open=True)
+        c.reference_activation = check_activation("reference_activation", c.reference_activation)
 
     def draw_targets(self, rng, env):
         t = super().draw_targets(rng, env)
-        ps, spl = pressure_for_spl_curve(tuple(float(x) for x in self.config.reference_activation),
-                                         env.cfg.vowel, env.cfg.params, float(env.cfg.spl_distance))
-        self._p_needed = float(np.interp(t["target_spl"], spl, ps))
+        self._curve = pressure_for_spl_curve(tuple(float(x) for x in self.config.reference_activation),
+                                             env.cfg.vowel, env.cfg.params, float(env.cfg.spl_distance))
         return t
 
-    def penalties(self, feats, action, lung_pressure) -> dict:
+    def pressure_needed(self, target_spl: float) -> float:
+        """Lung pressure (Pa) giving ``target_spl`` at the reference posture (0 before the first reset)."""
+        if self._curve is None:
+            return 0.0
+        ps, spl = self._curve
+        return float(np.interp(target_spl, spl, ps))
+
+    def penalties(self, feats, action, lung_pressure, targets=None) -> dict:
         a = np.asarray(action[:5], dtype=float)
         c = self.config
+        p_needed = self.pressure_needed((targets or self.targets).get("target_spl", 0.0))
         return {
             "cocontraction_ct_ta": float(min(a[3], a[4])),
             "cocontraction_pca_add": float(min(a[2], 0.5 * (a[0] + a[1]))),
             "effort": effort(a),
-            "excess_pressure": float(np.clip((lung_pressure - getattr(self, "_p_needed", 0.0)) / c.pressure_ref, 0.0, 1.0)),
+            "excess_pressure": float(np.clip((lung_pressure - p_needed) / c.pressure_ref, 0.0, 1.0)),
             "collision": float(np.clip(feats["contact_pressure"] / c.contact_ref, 0.0, 1.0)),
             "incomplete_closure": float(np.clip(feats["dc_flow"] / c.dc_ref, 0.0, 1.0)),
         }
 
     def terms(self, feats, targets, action, lung_pressure):
         t = self.goal_terms(feats, targets)
-        t.update(self.penalties(feats, action, lung_pressure))
+        t.update(self.penalties(feats, action, lung_pressure, targets))
         return t

@@ -4,12 +4,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..features import Feature
 from ..rewards import semitones
 from .base import RewardTerm, Task
-from .common import check_range, effort, log_uniform, pitch_terms
+from .common import check_number, check_range, effort, log_uniform, pitch_terms
 
 _F0 = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
 
@@ -17,16 +15,19 @@ _F0 = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
 class PitchTargetTask(Task):
     """Reach and hold a target f0, drawn log-uniformly per episode, at a fixed lung pressure.
 
-    The default range 90–250 Hz at 1.4 kPa lies inside what the model reaches (Fig. 7
-    maps: roughly 70–320 Hz at 0.8–2 kPa for /ɑ/).
+    Five muscle activations; the lung pressure is held at ``lung_pressure`` (1.4 kPa).
+    The default range 90–250 Hz is well inside what constant activations reach at
+    1.4 kPa with LCA = IA = 0.5 and vowel /ɑ/ (CT/TA swept 0–1: voiced f0 from 82 to
+    335 Hz; e.g. CT/TA 0.1/0.6 → 89 Hz, 0.2/0.3 → 186 Hz, 0.5/0.2 → 258 Hz).
 
     | term | weight | value |
     |---|---|---|
-    | pitch | 0.6 | tolerance(abs f0 error in semitones, (0, tol_st), margin 1.5 st) |
-    | pitch_coarse | 0.4 | the same with margin 8 st (a wide basin) |
-    | effort | −0.05 | mean squared activation |
+    | pitch | 0.6 | tolerance(\\|f0 error\\| in semitones, bounds (0, ``tol_st`` = 0.25), margin ``margin_st`` = 1.5 st, gaussian) |
+    | pitch_coarse | 0.4 | the same with margin ``coarse_margin_st`` = 8 st (a wide basin) |
+    | effort | −0.05 | mean squared activation of the five muscles |
 
-    Unvoiced steps count as an error of 48 st. Success: abs error < 1 semitone.
+    Unvoiced steps count as an error of 48 st. Success: \\|error\\| < ``success_st`` = 1 st.
+    Observation: the phonation features plus ``target_f0`` (Hz).
     """
 
     name = "PitchTarget"
@@ -37,23 +38,31 @@ class PitchTargetTask(Task):
         initial_activation: tuple = (0.5, 0.5, 0.0, 0.2, 0.3)
         f0_range: tuple = (90.0, 250.0)   # Hz
         tol_st: float = 0.25
+        margin_st: float = 1.5
+        coarse_margin_st: float = 8.0
         success_st: float = 1.0
 
     @classmethod
     def reward_terms(cls):
-        return (RewardTerm("pitch", 0.6, "f0 within a fraction of a semitone of the target"),
-                RewardTerm("pitch_coarse", 0.4, "f0 within several semitones of the target"),
+        return (RewardTerm("pitch", 0.6, "tolerance of the f0 error: 1 within tol_st (0.25 st), 0.1 at 1.5 st more"),
+                RewardTerm("pitch_coarse", 0.4, "the same with an 8 st margin (wide basin)"),
                 RewardTerm("effort", -0.05, "mean squared activation"))
 
-    def __init__(self, **options):
-        super().__init__(**options)
-        self.config.f0_range = check_range("f0_range", self.config.f0_range, 30.0, 1000.0)
+    def validate(self):
+        super().validate()
+        c = self.config
+        c.f0_range = check_range("f0_range", c.f0_range, 30.0, 1000.0)
+        c.tol_st = check_number("tol_st", c.tol_st, 0.0, 48.0)
+        c.margin_st = check_number("margin_st", c.margin_st, 0.0, 48.0, lo_open=True)
+        c.coarse_margin_st = check_number("coarse_margin_st", c.coarse_margin_st, 0.0, 48.0, lo_open=True)
+        c.success_st = check_number("success_st", c.success_st, 0.0, 48.0, lo_open=True)
 
     def draw_targets(self, rng, env):
         return {"target_f0": log_uniform(rng, *self.config.f0_range)}
 
     def terms(self, feats, targets, action, lung_pressure):
-        t = pitch_terms(feats["f0"], targets["target_f0"], self.config.tol_st, 1.5, 8.0)
+        c = self.config
+        t = pitch_terms(feats["f0"], targets["target_f0"], c.tol_st, c.margin_st, c.coarse_margin_st)
         t["effort"] = effort(action)
         return t
 
@@ -68,12 +77,22 @@ class PitchContourTask(PitchTargetTask):
     """Follow a time-varying f0 contour (glides, rise-fall, fall-rise) drawn per episode.
 
     The contour starts at f_a and moves to f_b (glides) or to f_b and back (rise-fall,
-    fall-rise) over the episode, with f_a, f_b log-uniform in ``f0_range`` and at least
-    ``min_span_st`` apart. Observations hold the current target and the target
-    ``lookahead`` seconds ahead. Reward terms as PitchTarget-v0.
+    fall-rise) over ``duration`` (default: the episode), log-linearly in time, with f_a,
+    f_b log-uniform in ``f0_range`` (90–250 Hz) and at least ``min_span_st`` (3 st) apart.
+    Observations hold the current target ``target_f0`` and the target ``lookahead``
+    (50 ms) ahead, ``target_f0_next``. Lung pressure fixed at 1.4 kPa.
+
+    | term | weight | value |
+    |---|---|---|
+    | pitch | 0.6 | tolerance(\\|f0 − current target\\| in semitones, bounds (0, 0.25), margin 1.5 st) |
+    | pitch_coarse | 0.4 | the same with margin 8 st |
+    | effort | −0.05 | mean squared activation |
+
+    Success: \\|error\\| < 1 st at the step.
     """
 
     name = "PitchContour"
+    fixed_targets = False
     target_features = (_F0, Feature("target_f0_next", "Hz", 0.0, 1000.0, "target f0 one lookahead ahead"))
 
     @dataclass
@@ -85,10 +104,25 @@ class PitchContourTask(PitchTargetTask):
 
     def __init__(self, **options):
         super().__init__(**options)
-        bad = [c for c in self.config.contours if c not in CONTOURS]
-        if bad or not self.config.contours:
-            raise ValueError(f"contours: unknown {bad}; valid: {CONTOURS}")
-        self._kind, self._fa, self._fb = "glide_up", 120.0, 180.0
+        self._kind, self._fa, self._fb, self._duration = "glide_up", 120.0, 180.0, 0.5
+
+    def validate(self):
+        super().validate()
+        c = self.config
+        contours = [c.contours] if isinstance(c.contours, str) else c.contours
+        try:
+            contours = tuple(contours)
+        except TypeError:
+            contours = ()
+        bad = [k for k in contours if k not in CONTOURS]
+        if bad or not contours:
+            raise ValueError(f"contours: expected a non-empty list of {CONTOURS}, got {c.contours!r}")
+        c.contours = contours
+        span = 12.0 * math.log2(c.f0_range[1] / c.f0_range[0])
+        c.min_span_st = check_number("min_span_st", c.min_span_st, 0.0, span)
+        c.lookahead = check_number("lookahead", c.lookahead, 0.0, 10.0)
+        if c.duration is not None:
+            c.duration = check_number("duration", c.duration, 0.0, 100.0, lo_open=True)
 
     def draw_targets(self, rng, env):
         kind = self.config.contours[int(rng.integers(len(self.config.contours)))]
@@ -103,6 +137,11 @@ class PitchContourTask(PitchTargetTask):
         self._kind, self._fa, self._fb = kind, fa, fb
         self._duration = float(self.config.duration or env.episode_length)
         return self._at(0.0)
+
+    @property
+    def contour(self) -> tuple[str, float, float]:
+        """(kind, f_a, f_b) of the current episode."""
+        return self._kind, self._fa, self._fb
 
     def _f0(self, t: float) -> float:
         x = min(max(t / self._duration, 0.0), 1.0)

@@ -9,22 +9,25 @@ from ...posture import posture
 from ..features import Feature
 from ..rewards import tolerance
 from .base import RewardTerm, Task
-from .common import effort
+from .common import check_number, effort
 
 
 class PostureTask(Task):
     """Reach a posture drawn per episode (no phonation: fast, for quick RL tests).
 
-    Targets are the steady-state VP distance and strain of a random activation vector
-    (uniform in [0, 1]^5), so every target is reachable.
+    Only the posture model runs (no vocal-fold oscillation, no sound; a step is 440
+    samples = 88 posture steps). Targets are the steady-state VP distance and strain of a
+    random activation vector (uniform in [0, 1]^5, 1 s of the posture model), so every
+    target is reachable.
 
     | term | weight | value |
     |---|---|---|
-    | strain | 0.5 | tolerance(abs strain error, (0, strain_tol) %, margin 10 %) |
-    | vp_distance | 0.5 | tolerance(abs VP-distance error, (0, vp_tol) %, margin 40 %) |
-    | effort | −0.05 | mean squared activation |
+    | strain | 0.5 | tolerance(\\|strain error\\|, bounds (0, ``strain_tol`` = 1) %, margin 10 %, gaussian) |
+    | vp_distance | 0.5 | tolerance(\\|VP-distance error\\|, bounds (0, ``vp_tol`` = 5) %, margin 40 %, gaussian) |
+    | effort | −0.05 | mean squared activation of the five muscles |
 
-    Success: both errors within tolerance.
+    Success: both errors within tolerance. Observation: strain, vp_distance, a_pgo, x02,
+    y02, the activations, ``target_strain`` and ``target_vp_distance`` (%).
     """
 
     name = "Posture"
@@ -42,9 +45,15 @@ class PostureTask(Task):
 
     @classmethod
     def reward_terms(cls):
-        return (RewardTerm("strain", 0.5, "closeness of VF strain to its target"),
-                RewardTerm("vp_distance", 0.5, "closeness of VP distance to its target"),
+        return (RewardTerm("strain", 0.5, "tolerance of the strain error (1 % bounds, 10 % margin)"),
+                RewardTerm("vp_distance", 0.5, "tolerance of the VP-distance error (5 % bounds, 40 % margin)"),
                 RewardTerm("effort", -0.05, "mean squared activation"))
+
+    def validate(self):
+        super().validate()
+        c = self.config
+        c.strain_tol = check_number("strain_tol", c.strain_tol, 0.0, 100.0)
+        c.vp_tol = check_number("vp_tol", c.vp_tol, 0.0, 200.0)
 
     def draw_targets(self, rng, env):
         a = rng.uniform(0.0, 1.0, 5)

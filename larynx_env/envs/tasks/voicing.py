@@ -8,27 +8,35 @@ import numpy as np
 from ..features import Feature
 from ..rewards import tolerance
 from .base import RewardTerm, Task
-from .common import effort
+from .common import check_number, effort
 
 
 class VoicingGestureTask(Task):
-    """Alternate voiceless /h/ and voiced /i/ segments on a schedule drawn per episode.
+    """Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
 
-    The schedule starts voiceless and alternates ``n_syllables`` times between an /h/
-    segment (``h_duration`` s) and a vowel (``vowel_duration`` s), each duration
-    jittered by ±``jitter``. Observations hold the current target (1 voiced, 0
-    voiceless) and the time to the next switch.
+    The schedule starts voiceless and alternates ``n_syllables`` (3) times between an /h/
+    segment (``h_duration`` = 0.15 s) and a vowel (``vowel_duration`` = 0.25 s), each
+    duration jittered by ±``jitter`` (30 %); after the schedule the last target holds.
+    Five muscle activations; the lung pressure is fixed at 0.8 kPa (as in the paper's
+    /hi-hi-hi/ gesture, Fig. 8). The vowel is the env's (default /ɑ/; ``vowel="i"`` for
+    the paper's). Observations hold the current target ``target_voiced`` (1 voiced, 0
+    voiceless) and ``time_to_switch`` (s until the target changes).
+
+    At 0.8 kPa with CT/TA = 0.1/0.2 the folds vibrate for LCA = IA ≥ 0.45 and stay
+    apart (A_g,min > 20 mm², voicing 0) for LCA = IA ≤ 0.4, so the task is a timed
+    adduction/abduction gesture.
 
     | term | weight | value |
     |---|---|---|
-    | voicing_match | 0.8 | voiced target: voicing strength with f0 > 0; voiceless: tolerance(voicing, (0, 0.3), margin 0.4) |
-    | abduction | 0.2 | voiceless target only: tolerance of the minimum area A_g,min above 5 mm² (an open glottis) |
-    | effort | −0.05 | mean squared activation |
+    | voicing_match | 0.8 | voiced target: the voicing strength (0 when f0 = 0); voiceless: tolerance(voicing, bounds (0, 0.3), margin 0.4) |
+    | abduction | 0.2 | voiceless target only: tolerance(A_g,min, at least 5 mm², margin 5 mm²) (an open glottis); 0 in voiced segments |
+    | effort | −0.05 | mean squared activation of the five muscles |
 
     Success: the voicing decision (voicing ≥ 0.5 and f0 > 0) equals the target.
     """
 
     name = "VoicingGesture"
+    fixed_targets = False
     default_episode_length = 1.2
     target_features = (
         Feature("target_voiced", "-", 0.0, 1.0, "1 when the schedule asks for voice"),
@@ -46,9 +54,21 @@ class VoicingGestureTask(Task):
 
     @classmethod
     def reward_terms(cls):
-        return (RewardTerm("voicing_match", 0.8, "voicing decision follows the schedule"),
-                RewardTerm("abduction", 0.2, "glottis open during the voiceless segments"),
+        return (RewardTerm("voicing_match", 0.8, "voicing strength follows the voiced/voiceless schedule"),
+                RewardTerm("abduction", 0.2, "glottis open (A_g,min >= 5 mm^2) in the voiceless segments"),
                 RewardTerm("effort", -0.05, "mean squared activation"))
+
+    def __init__(self, **options):
+        super().__init__(**options)
+        self._edges, self._voiced = np.array([0.0, 1.0]), np.array([0.0])
+
+    def validate(self):
+        super().validate()
+        c = self.config
+        c.h_duration = check_number("h_duration", c.h_duration, 0.0, 10.0, lo_open=True)
+        c.vowel_duration = check_number("vowel_duration", c.vowel_duration, 0.0, 10.0, lo_open=True)
+        c.n_syllables = check_number("n_syllables", c.n_syllables, 1, 100, integer=True)
+        c.jitter = check_number("jitter", c.jitter, 0.0, 0.9)
 
     def draw_targets(self, rng, env):
         c = self.config
