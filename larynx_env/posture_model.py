@@ -62,10 +62,12 @@ def collision_angle(theta, xi):
     th = theta
     j = 0
     while True:
-        x = vp_x(th, xi)
+        c = np.cos(th)
+        s = np.sin(th)
+        x = X_CAJ - _DX0 * c + Y_CAJ * s + xi            # vp_x(th, xi), (P1)
         if (0.0 < x < COL_EPS) or j > COL_MAXITER:
             break
-        g = 2.0 * (x - COL_EPS) * (_DX0 * np.sin(th) + Y_CAJ * np.cos(th))
+        g = 2.0 * (x - COL_EPS) * (_DX0 * s + Y_CAJ * c)
         th = th - COL_MU * g
         j += 1
     return th
