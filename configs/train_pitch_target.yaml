@@ -7,7 +7,7 @@ train:
   algo: ppo
   total_timesteps: 300000
   n_envs: 8
-  vec: dummy       # dummy | subproc | native
+  vec: native      # dummy | subproc | native (the batched env: same results as dummy, faster)
   normalize_obs: true
   normalize_reward: true
   seed: 0

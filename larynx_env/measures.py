@@ -397,9 +397,9 @@ def f0_refined_batch(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float 
         return f0, strength
     cs = np.concatenate((np.zeros((B, 1)), np.cumsum(e, axis=1)), axis=1)
     lags = np.arange(lag_lo - 1, lag_hi + 2)               # with one neighbour each side
-    nfft = _sfft.next_fast_len(2 * L - 1, real=True)
-    spec = _sfft.rfft(xc, nfft, axis=1)
-    num = _sfft.irfft(spec.real**2 + spec.imag**2, nfft, axis=1)[:, lags]
+    nfft = 1 << (2 * L - 2).bit_length()                   # power of two >= 2L - 1 (fastest here)
+    spec = np.fft.rfft(xc, nfft, axis=1)                    # rows are independent of each other
+    num = np.fft.irfft(spec.real**2 + spec.imag**2, nfft, axis=1)[:, lags]
     e0 = cs[:, L - lags]                                    # energy of x[0 .. L-1-l]
     e1 = etot[:, None] - cs[:, lags]                        # energy of x[l .. L-1]
     den = np.sqrt(np.maximum(e0, 0.0) * np.maximum(e1, 0.0))

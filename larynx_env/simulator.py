@@ -27,6 +27,16 @@ class SimulationError(RuntimeError):
         self.time = time
 
 
+def divergence_error(t0: float, bad: int) -> SimulationError:
+    """The error for a blow-up at sample index ``bad`` of a chunk that started at time ``t0``."""
+    t_bad = t0 + (bad + 1) / FS
+    return SimulationError(f"simulation diverged (non-finite or runaway state) at t = {t_bad:.6f} s", time=t_bad)
+
+
+def posture_divergence_error(t: float) -> SimulationError:
+    return SimulationError(f"posture model diverged at t = {t:.6f} s", time=t)
+
+
 def vf_dimensions(sex: str = "male") -> np.ndarray:
     """Rest dimensions [L0, T0, D_muc, D_lig, D_mus] (m) of the TBCM (R0)."""
     if sex not in SEXES:
@@ -123,14 +133,14 @@ class Simulator:
         """
         n = pl.shape[0]
         w = self.rng.standard_normal(n) if self.noise else np.zeros(n)
-        out = np.empty((n if record else 0, L.N_OUT))
+        # column-major buffer: each output signal is contiguous (cheap to slice and analyse)
+        out = np.empty((L.N_OUT, n if record else 0)).T
         t0 = self.time
         bad = advance(self.state, self.tissue, self.vf, self.sub, self.sup,
                       np.ascontiguousarray(activation_rows, dtype=float),
                       np.ascontiguousarray(pl, dtype=float), w, self.noise, out)
         if bad >= 0:
-            t_bad = t0 + (bad + 1) / FS
-            raise SimulationError(f"simulation diverged (non-finite or runaway state) at t = {t_bad:.6f} s", time=t_bad)
+            raise divergence_error(t0, bad)
         return out
 
     def run_posture(self, activation_rows: np.ndarray) -> np.ndarray:
@@ -144,6 +154,5 @@ class Simulator:
         bad = posture_advance(self.state, self.tissue, rows, out)
         self.state[L.N_SAMPLE] += 5 * rows.shape[0]
         if bad >= 0:
-            t_bad = self.time
-            raise SimulationError(f"posture model diverged at t = {t_bad:.6f} s", time=t_bad)
+            raise posture_divergence_error(self.time)
         return out

@@ -75,9 +75,10 @@ def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int
 def make_vec(cfg: dict, n_envs: int, seed: int, vec: str):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
     if vec == "native":
+        from stable_baselines3.common.vec_env import VecMonitor
         from larynx_env.vector.sb3 import LarynxVecEnv
-        return LarynxVecEnv(cfg["env_id"], n_envs, seed=seed, rescale_actions=True,
-                            task_options=cfg["task"] or None, **cfg["env"])
+        return VecMonitor(LarynxVecEnv(cfg["env_id"], n_envs, seed=seed, rescale_actions=True,
+                                       task_options=cfg["task"] or None, **cfg["env"]))
     fns = [make_env_fn(cfg["env_id"], cfg["env"], cfg["task"], seed, i) for i in range(n_envs)]
     if vec == "subproc" and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if platform.system() == "Linux" else "spawn")
@@ -158,6 +159,9 @@ def main(argv=None) -> int:
     (out / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
     venv = make_vec(cfg, tr["n_envs"], tr["seed"], tr["vec"])
     eval_env = make_vec(cfg, 1, tr["seed"] + 10_000, "dummy")
+    if tr["vec"] == "native":       # same wrapper stack as the training env (normalisation sync)
+        from stable_baselines3.common.vec_env import VecMonitor
+        eval_env = VecMonitor(eval_env)
     algo_cls = {"ppo": PPO, "sac": SAC}[tr["algo"]]
     if args.resume:
         ckpt = Path(args.resume)

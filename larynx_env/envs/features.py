@@ -11,11 +11,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy import fft as _sfft
 
 from .. import layout as L
 from ..constants import FS, RHO
-from ..measures import f0_refined
+from ..measures import f0_refined_batch
 
 P_REF = 2.0e-5          # Pa
 VOICING_THRESHOLD = 0.5
@@ -82,7 +81,7 @@ def _hann(n: int) -> np.ndarray:
 
 @lru_cache(maxsize=8)
 def _nfft(n: int) -> int:
-    return int(_sfft.next_fast_len(2 * n, real=True))
+    return 1 << (2 * n - 1).bit_length()        # power of two >= 2n (fastest with numpy's FFT)
 
 
 def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
@@ -102,76 +101,86 @@ def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
     return b
 
 
-def spectrum_features(ug: np.ndarray, po: np.ndarray, f0: float, fs: float = FS):
-    """H1-H2 (dB) of the flow and the 4 kHz L/H ratio (dB) of P_o over one window.
-
-    Hann-windowed spectra zero-padded to about twice the window; H1 and H2 are the
-    largest magnitudes within ±30 % of f0 and 2 f0, refined by parabolic interpolation
-    of the log magnitude (within ~0.1 dB of a 4x-padded peak search).
-    """
-    n = ug.size
-    w = _hann(n)
-    nfft = _nfft(n)
-    h1h2 = 0.0
-    if f0 > 0.0:        # both spectra in one FFT call
-        spec = _sfft.rfft(np.stack(((ug - ug.mean()) * w, (po - po.mean()) * w)), nfft, axis=1)
-        su = np.abs(spec[0])
-        spo = spec[1]
-        df = fs / nfft
-        bw = max(0.3 * f0, 2 * df)
-        h1, h2 = _peak(su, f0, bw, df), _peak(su, 2 * f0, bw, df)
-        if h1 > 0 and h2 > 0:
-            h1h2 = 20.0 * math.log10(h1 / h2)
-    else:
-        spo = _sfft.rfft((po - po.mean()) * w, nfft)
-    sp = spo.real ** 2 + spo.imag ** 2
-    k4 = int(round(4000.0 / (fs / nfft)))
-    lo_e = float(np.sum(sp[1:k4]))
-    hi_e = float(np.sum(sp[k4:]))
-    lh = 10.0 * math.log10(lo_e / hi_e) if lo_e > 0 and hi_e > 0 else 0.0
-    return h1h2, lh
-
-
 def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> dict:
     """Phonation features of an output window (rows = samples, columns ``layout.OUT_*``).
 
     Returns a dict name -> float in the units of :data:`PHONATION_FEATURES`, before clipping.
+    Equal to ``phonation_features_batch(win[None], ...)[0]`` (it is computed that way).
     """
-    ag = win[:, L.OUT_AG]
-    ug = win[:, L.OUT_U]
-    po = win[:, L.OUT_PO]
-    f0, voicing = f0_refined(ag, fs, fmin=50.0, fmax=1000.0, threshold=VOICING_THRESHOLD)
-    if f0 == 0.0 and voicing >= VOICING_THRESHOLD:
-        voicing = 0.0          # high correlation but no periodicity peak: a slow drift, not voice
-    ag_max, ag_min = float(ag.max()), float(ag.min())
+    return phonation_features_batch(win[None], x02_rest, distance, fs)[0]
+
+
+def _column(wins: np.ndarray, j: int) -> np.ndarray:
+    return np.ascontiguousarray(wins[:, :, j])
+
+
+def phonation_features_batch(wins: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> list:
+    """:func:`phonation_features` of every window of ``wins`` (B, W, N_OUT) at once.
+
+    Row-wise reductions and FFTs give each row exactly the values of a batch of one, so a
+    batched environment observes what separate environments observe.
+    """
+    ag = _column(wins, L.OUT_AG)
+    ug = _column(wins, L.OUT_U)
+    po = _column(wins, L.OUT_PO)
+    b, n = ag.shape
+    f0, voicing = f0_refined_batch(ag, fs, fmin=50.0, fmax=1000.0, threshold=VOICING_THRESHOLD)
+    # high correlation but no periodicity peak: a slow drift, not voice
+    voicing[(f0 == 0.0) & (voicing >= VOICING_THRESHOLD)] = 0.0
+    ag_max = np.max(ag, axis=1)
+    ag_min = np.min(ag, axis=1)
     lo, hi = AG_PP_GATE
-    gate = min(1.0, max(0.0, ((ag_max - ag_min) * 1e6 - lo) / (hi - lo)))
-    if gate < 1.0:
-        voicing *= gate        # noise-driven jitter of a non-oscillating glottis is not voice
-        if voicing < VOICING_THRESHOLD:
-            f0 = 0.0
-    dudt = np.diff(win[:, L.OUT_ULIPS]) * fs
+    gate = np.minimum(1.0, np.maximum(0.0, ((ag_max - ag_min) * 1e6 - lo) / (hi - lo)))
+    gated = gate < 1.0                     # noise-driven jitter of a non-oscillating glottis is not voice
+    voicing[gated] *= gate[gated]
+    f0[gated & (voicing < VOICING_THRESHOLD)] = 0.0
+    dudt = np.diff(_column(wins, L.OUT_ULIPS), axis=1) * fs
     p_far = RHO / (4.0 * math.pi * distance) * dudt
-    rms = math.sqrt(float(np.mean(p_far * p_far)))
-    spl = 20.0 * math.log10(rms / P_REF) if rms > 0 else 0.0
-    h1h2, lh = spectrum_features(ug, po, f0, fs)
-    return {
-        "ag_max": ag_max * 1e6,
-        "ag_min": ag_min * 1e6,
-        "ag_mean": float(ag.mean()) * 1e6,
-        "a_pgo": float(win[-1, L.OUT_APGO]) * 1e6,
-        "dc_flow": float(ug.min()) * 1e6,
-        "ac_flow": float(ug.max() - ug.min()) * 1e6,
-        "mfdr": max(0.0, float(np.max(-np.diff(ug))) * fs * 1e3),
-        "f0": f0,
-        "voicing": voicing,
-        "spl": spl,
-        "h1h2": h1h2,
-        "lh_ratio": lh,
-        "strain": float(win[-1, L.OUT_STRAIN]) * 100.0,
-        "vp_distance": 100.0 * float(win[-1, L.OUT_X02]) / x02_rest,
-        "contact_pressure": max(0.0, float(np.max(win[:, L.OUT_PCOL]))) * 1e-3,
-    }
+    rms = np.sqrt(np.mean(p_far * p_far, axis=1))
+    # spectra of the flow and the radiated pressure (H1-H2, L/H), all rows in one FFT call
+    w = _hann(n)
+    nfft = _nfft(n)
+    spec = np.fft.rfft(np.concatenate(((ug - np.mean(ug, axis=1, keepdims=True)) * w,
+                                       (po - np.mean(po, axis=1, keepdims=True)) * w)), nfft, axis=1)
+    su = np.abs(spec[:b])
+    spo = spec[b:]
+    sp = spo.real ** 2 + spo.imag ** 2
+    df = fs / nfft
+    k4 = int(round(4000.0 / df))
+    lo_e = np.sum(sp[:, 1:k4], axis=1)
+    hi_e = np.sum(sp[:, k4:], axis=1)
+    ug_min = np.min(ug, axis=1)
+    ug_max = np.max(ug, axis=1)
+    mfdr = np.max(-np.diff(ug, axis=1), axis=1) * fs * 1e3
+    ag_mean = np.mean(ag, axis=1)
+    p_col = np.max(_column(wins, L.OUT_PCOL), axis=1)
+    out = []
+    for i in range(b):
+        h1h2 = 0.0
+        if f0[i] > 0.0:
+            bw = max(0.3 * f0[i], 2 * df)
+            h1, h2 = _peak(su[i], f0[i], bw, df), _peak(su[i], 2 * f0[i], bw, df)
+            if h1 > 0 and h2 > 0:
+                h1h2 = 20.0 * math.log10(h1 / h2)
+        lh = 10.0 * math.log10(lo_e[i] / hi_e[i]) if lo_e[i] > 0 and hi_e[i] > 0 else 0.0
+        out.append({
+            "ag_max": float(ag_max[i]) * 1e6,
+            "ag_min": float(ag_min[i]) * 1e6,
+            "ag_mean": float(ag_mean[i]) * 1e6,
+            "a_pgo": float(wins[i, -1, L.OUT_APGO]) * 1e6,
+            "dc_flow": float(ug_min[i]) * 1e6,
+            "ac_flow": float(ug_max[i] - ug_min[i]) * 1e6,
+            "mfdr": max(0.0, float(mfdr[i])),
+            "f0": float(f0[i]),
+            "voicing": float(voicing[i]),
+            "spl": 20.0 * math.log10(rms[i] / P_REF) if rms[i] > 0 else 0.0,
+            "h1h2": h1h2,
+            "lh_ratio": lh,
+            "strain": float(wins[i, -1, L.OUT_STRAIN]) * 100.0,
+            "vp_distance": 100.0 * float(wins[i, -1, L.OUT_X02]) / x02_rest,
+            "contact_pressure": max(0.0, float(p_col[i])) * 1e-3,
+        })
+    return out
 
 
 def posture_features(state: np.ndarray, x02_rest: float) -> dict:

@@ -186,7 +186,7 @@ class LarynxEnv(gym.Env):
             np.array([f.high for f in self.features], dtype=np.float32), dtype=np.float32)
         self._pack = F.Packer(self.features)
 
-        self._win = np.zeros((self.window_n, L.N_OUT))
+        self._win = np.zeros((L.N_OUT, self.window_n)).T       # column-major: each signal contiguous
         self.last_output = np.zeros((0, L.N_OUT))
         self._act = self.task.initial_activation()
         self._ps = self.task.lung_pressure()
@@ -207,11 +207,8 @@ class LarynxEnv(gym.Env):
     def _lung_from_action(self, x: float) -> float:
         return self.cfg.ps_min + x * (self.cfg.ps_max - self.cfg.ps_min)
 
-    def _compute_features(self) -> dict:
-        if self.task.phonation:
-            feats = F.phonation_features(self._win, self.x02_rest, self.cfg.spl_distance)
-        else:
-            feats = F.posture_features(self.sim.state, self.x02_rest)
+    def _compute_features(self, physics=None) -> dict:
+        feats = dict(physics) if physics is not None else self._physics_features()
         for m, a in zip(("LCA", "IA", "PCA", "CT", "TA"), self._act):
             feats[f"a_{m}"] = float(a)
         feats["lung_pressure"] = self._ps * 1e-3
@@ -281,7 +278,13 @@ class LarynxEnv(gym.Env):
             a = np.clip(a, lo, hi)
         return a, clipped
 
-    def step(self, action):
+    def _prepare_step(self, action):
+        """Parse ``action``, update the commanded activations and pressure, build the inputs.
+
+        Returns ``(rows, pl, clipped)``: activation rows ((1, 5) held or (n, 5) ramped; for
+        posture-only tasks one row per posture step), lung pressure per sample (onset ramp
+        applied) and the number of clipped action entries.
+        """
         a, clipped = self._parse_action(action)
         self._clipped_total += clipped
         old_act, old_ps = self._act, self._ps
@@ -304,28 +307,38 @@ class LarynxEnv(gym.Env):
             rows = new_act[None, :]
             pl = np.full(n, new_ps)
         self._act, self._ps = new_act, float(new_ps)
+        if self.task.phonation:
+            k0 = self.sim.n_samples + 1
+            if k0 < N_TR:
+                pl = pl * onset_ramp(k0, n, N_TR)
+        else:
+            n5 = n // 5
+            rows = (rows[4::5] if rows.shape[0] > 1 else np.repeat(rows, n5, axis=0))[:n5]
+        return rows, pl, clipped
 
-        error = None
-        try:
-            if self.task.phonation:
-                k0 = self.sim.n_samples + 1
-                if k0 < N_TR:
-                    pl = pl * onset_ramp(k0, n, N_TR)
-                out = self.sim.run(rows, pl)
-                if not np.isfinite(out).all():
-                    raise SimulationError("simulation produced non-finite output", time=self.sim.time)
-                if n >= self.window_n:
-                    self._win[:] = out[-self.window_n:]
-                else:
-                    self._win[:-n] = self._win[n:]
-                    self._win[-n:] = out
-                self.last_output = out
-            else:
-                n5 = n // 5
-                post_rows = rows[4::5] if rows.shape[0] > 1 else np.repeat(rows, n5, axis=0)
-                self.sim.run_posture(post_rows[:n5])
-        except SimulationError as exc:
-            error = exc
+    def _apply_output(self, out: np.ndarray) -> None:
+        """Take one step's per-sample outputs into the analysis window (phonation tasks).
+
+        Raises ``SimulationError`` if the outputs are not finite.
+        """
+        if not np.isfinite(out).all():
+            raise SimulationError("simulation produced non-finite output", time=self.sim.time)
+        n = out.shape[0]
+        if n >= self.window_n:
+            self._win[:] = out[-self.window_n:]
+        else:
+            self._win[:-n] = self._win[n:]
+            self._win[-n:] = out
+        self.last_output = out
+
+    def _physics_features(self) -> dict:
+        """The features computed from the simulator (what a batched env computes in one call)."""
+        if self.task.phonation:
+            return F.phonation_features(self._win, self.x02_rest, self.cfg.spl_distance)
+        return F.posture_features(self.sim.state, self.x02_rest)
+
+    def _finish_step(self, clipped: int, error=None, physics=None):
+        """Targets, features, reward terms and the step's 5-tuple after the physics ran."""
         self._t += 1
         targets = self.task.current_targets(self.time)
         if error is not None:
@@ -335,16 +348,28 @@ class LarynxEnv(gym.Env):
             info = self._info(feats, targets, terms, clipped)
             info["simulation_error"] = str(error)
             info["simulation_error_time"] = float(error.time)
-            self.last_output = np.zeros((n if self.task.phonation else 0, L.N_OUT))
+            self.last_output = np.zeros((self.n_sub if self.task.phonation else 0, L.N_OUT))
             self.sim.reset(self._act)
             return self._observation(feats, targets), 0.0, True, False, info
-        feats = self._compute_features()
+        feats = self._compute_features(physics)
         self._feats = feats
         terms = self.task.terms(feats, targets, self._act, self._ps)
         reward = float(self.task.reward(terms))
         truncated = self._t >= self.max_steps
         info = self._info(feats, targets, terms, clipped)
         return self._observation(feats, targets), reward, False, bool(truncated), info
+
+    def step(self, action):
+        rows, pl, clipped = self._prepare_step(action)
+        error = None
+        try:
+            if self.task.phonation:
+                self._apply_output(self.sim.run(rows, pl))
+            else:
+                self.sim.run_posture(rows)
+        except SimulationError as exc:
+            error = exc
+        return self._finish_step(clipped, error)
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -5,11 +5,12 @@ import numba
 from numba import njit, prange
 
 from ..kernel import advance
+from ..layout import N_SAMPLE
 from ..posture_model import posture_advance
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def advance_batch(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status):
+def advance_batch(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active):
     """Advance ``states.shape[0]`` simulators by ``pl.shape[1]`` samples each, in parallel.
 
     Parameters
@@ -24,21 +25,29 @@ def advance_batch(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
     use_noise : bool[B]
     out : float64[B, n, N_OUT] per-sample outputs
     status : int64[B], set to -1 (ok) or the index of the first non-finite sample of each env.
+    active : bool[B], envs to advance (the others are left untouched, status -1).
 
     Each env runs exactly the single-env kernel :func:`larynx_env.kernel.advance`, so the
     results equal separate runs bit for bit.
     """
     for b in prange(states.shape[0]):
-        status[b] = advance(states[b], tissue[b], vf[b], sub[b], sup[b], act[b], pl[b], noise_w[b],
-                            use_noise[b], out[b])
+        status[b] = -1
+        if active[b]:
+            status[b] = advance(states[b], tissue[b], vf[b], sub[b], sup[b], act[b], pl[b], noise_w[b],
+                                use_noise[b], out[b])
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def posture_batch(states, tissue, act, out, status):
-    """Posture-only steps for a batch (``act`` float64[B, m, 5], ``out`` float64[B, m, N_POSTURE_OUT])."""
+def posture_batch(states, tissue, act, out, status, active):
+    """Posture-only steps for a batch (``act`` float64[B, m, 5], ``out`` float64[B, m, N_POSTURE_OUT]).
+
+    Like :meth:`larynx_env.simulator.Simulator.run_posture` for each active env.
+    """
     for b in prange(states.shape[0]):
-        status[b] = posture_advance(states[b], tissue[b], act[b], out[b])
-        states[b, 54] += 5.0 * act.shape[1]      # layout.N_SAMPLE
+        status[b] = -1
+        if active[b]:
+            status[b] = posture_advance(states[b], tissue[b], act[b], out[b])
+            states[b, N_SAMPLE] += 5.0 * act.shape[1]
 
 
 def set_threads(n: int | None) -> int:

@@ -1,0 +1,180 @@
+"""The natively batched vector env: equivalence with separate envs, autoreset, seeding, SB3."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import gymnasium as gym
+from gymnasium.vector import AutoresetMode
+
+import larynx_env.envs  # noqa: F401
+from larynx_env import layout as L
+from larynx_env.vector import LarynxVectorEnv
+
+
+def same(a, b, path=""):
+    """Deep equality of observations/infos, including dtypes, key order and masks."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and list(a) == list(b), (path, set(a) ^ set(b))
+        for k in a:
+            same(a[k], b[k], f"{path}/{k}")
+        return
+    if isinstance(a, (tuple, list)):
+        assert isinstance(b, (tuple, list)) and len(a) == len(b), path
+        for k, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{path}[{k}]")
+        return
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.dtype == b.dtype and a.shape == b.shape, (path, a.dtype, b.dtype, a.shape, b.shape)
+    if a.dtype == object:
+        for x, y in zip(a.ravel(), b.ravel()):
+            assert (x is None) == (y is None), path
+            if x is not None:
+                same(x, y, path)
+    else:
+        assert np.array_equal(a, b), path
+
+
+def run_both(env_id, n_envs, steps, mode=AutoresetMode.NEXT_STEP, seed=3, action_seed=0, **config):
+    venv = LarynxVectorEnv(env_id, n_envs, autoreset_mode=mode, **config)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **config) for _ in range(n_envs)],
+                                    autoreset_mode=mode)
+    r1, r2 = venv.reset(seed=seed), sync.reset(seed=seed)
+    same(r1, r2, "reset")
+    rng = np.random.default_rng(action_seed)
+    dones = 0
+    for t in range(steps):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        s1, s2 = venv.step(a), sync.step(a)
+        same(s1, s2, f"step {t}")
+        dones += int(np.sum(s1[2] | s1[3]))
+    venv.close()
+    sync.close()
+    return dones
+
+
+@pytest.mark.parametrize("env_id", ["Larynx/PitchTarget-v0", "Larynx/Posture-v0", "Larynx/Hyperfunction-v0",
+                                    "Larynx/PitchContour-v0"])
+def test_equals_separate_envs_with_autoreset(env_id):
+    """Observations, rewards, flags and infos equal SyncVectorEnv's bit for bit, across autoresets."""
+    dones = run_both(env_id, 3, 110, episode_length=0.3)
+    assert dones >= 3 * 3          # every env ended (and was reset) at least three times
+
+
+def test_equals_separate_envs_same_step_mode():
+    dones = run_both("Larynx/PitchLoudness-v0", 3, 70, mode=AutoresetMode.SAME_STEP, episode_length=0.3)
+    assert dones >= 6
+
+
+def test_equals_with_ramp_delta_and_noise_off():
+    run_both("Larynx/PitchTarget-v0", 2, 40, interpolation="ramp", action_mode="delta", noise=False)
+
+
+def test_next_step_autoreset_semantics():
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 2, episode_length=0.05)     # 5 steps
+    obs, _ = venv.reset(seed=0)
+    a = np.full((2, 5), 0.4, np.float32)
+    for _ in range(4):
+        _, _, term, trunc, _ = venv.step(a)
+        assert not (term | trunc).any()
+    _, _, term, trunc, _ = venv.step(a)
+    assert trunc.all() and not term.any()
+    obs2, rew, term, trunc, info = venv.step(a)          # the autoreset step
+    assert (rew == 0).all() and not (term | trunc).any()
+    assert np.all(info["time"] == 0.0)                    # first observation of a new episode
+    venv.close()
+
+
+def test_seeding_per_env_and_reproducible():
+    v1 = LarynxVectorEnv("Larynx/PitchTarget-v0", 3)
+    v2 = LarynxVectorEnv("Larynx/PitchTarget-v0", 3)
+    o1, i1 = v1.reset(seed=7)
+    o2, i2 = v2.reset(seed=[7, 8, 9])
+    same((o1, i1), (o2, i2))
+    targets = i1["target_f0"]
+    assert len(set(np.round(targets, 6))) == 3           # per-env targets differ
+    a = np.full((3, 5), 0.3, np.float32)
+    for _ in range(5):
+        same(v1.step(a), v2.step(a))
+    o3, _ = v1.reset(seed=8)
+    assert not np.array_equal(o3, o1)
+    with pytest.raises(ValueError, match="seed"):
+        v1.reset(seed=[1, 2])
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="num_envs"):
+        LarynxVectorEnv("Larynx/PitchTarget-v0", 0)
+    with pytest.raises(ValueError, match="env_id"):
+        LarynxVectorEnv("Larynx/Nope-v0", 2)
+    with pytest.raises(ValueError, match="control_period|unknown key"):
+        LarynxVectorEnv("Larynx/PitchTarget-v0", 2, no_such_option=1)
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 2)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions: expected shape \(2, 5\)"):
+        venv.step(np.zeros((3, 5)))
+    with pytest.raises(ValueError, match="action"):
+        venv.step(np.full((2, 5), np.nan))
+
+
+def test_simulation_error_terminates_one_env_only():
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 3)
+    venv.reset(seed=0)
+    venv.envs[1].sim.state[L.XU] = np.nan                 # corrupt one simulator's fold state
+    obs, rew, term, trunc, info = venv.step(np.full((3, 5), 0.4, np.float32))
+    assert term.tolist() == [False, True, False]
+    assert info["_simulation_error"].tolist() == [False, True, False]
+    assert np.all(np.isfinite(obs))
+    obs, rew, term, trunc, info = venv.step(np.full((3, 5), 0.4, np.float32))   # env 1 autoresets
+    assert not term.any() and np.all(np.isfinite(obs))
+    venv.close()
+
+
+def test_threads_do_not_change_results():
+    from larynx_env.vector import set_threads
+    out = []
+    for th in (1, 2):
+        set_threads(th)
+        venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 16, threads=th)
+        venv.reset(seed=1)
+        a = np.random.default_rng(0).uniform(0, 1, (16, 5)).astype(np.float32)
+        out.append([venv.step(a)[:2] for _ in range(3)])
+        venv.close()
+    for (o1, r1), (o2, r2) in zip(*out):
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+
+
+@pytest.mark.train
+def test_sb3_adapter_matches_dummy_vec_env_and_trains(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from gymnasium.wrappers import RescaleAction
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+    from larynx_env.vector.sb3 import LarynxVecEnv
+
+    def make():
+        return RescaleAction(gym.make("Larynx/PitchTarget-v0", episode_length=0.1),
+                             np.full(5, -1, np.float32), np.full(5, 1, np.float32))
+    native = LarynxVecEnv("Larynx/PitchTarget-v0", 2, seed=5, episode_length=0.1)
+    dummy = DummyVecEnv([make, make])
+    dummy.seed(5)
+    same(native.reset(), dummy.reset())
+    rng = np.random.default_rng(0)
+    for t in range(25):
+        a = rng.uniform(-1, 1, (2, 5)).astype(np.float32)
+        native.step_async(a)
+        dummy.step_async(a)
+        o1, r1, d1, i1 = native.step_wait()
+        o2, r2, d2, i2 = dummy.step_wait()
+        same(o1, o2, f"obs {t}")
+        assert np.array_equal(r1, r2.astype(np.float32)) and np.array_equal(d1, d2)
+        for x, y in zip(i1, i2):
+            assert x["TimeLimit.truncated"] == y["TimeLimit.truncated"]
+            assert ("terminal_observation" in x) == ("terminal_observation" in y)
+            if "terminal_observation" in x:
+                same(x["terminal_observation"], y["terminal_observation"])
+            assert x["f0"] == y["f0"]
+    model = PPO("MlpPolicy", native, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(256)
+    model.save(tmp_path / "m.zip")
+    assert (tmp_path / "m.zip").exists()
+    native.close()
