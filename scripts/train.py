@@ -55,7 +55,7 @@ def resolve_config(path) -> dict:
             "train": train}
 
 
-def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int):
+def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int, monitor: bool = True):
     def _init():
         import gymnasium as gym
         from gymnasium.wrappers import RescaleAction
@@ -65,24 +65,41 @@ def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int
         import numpy as np
         n = env.action_space.shape[0]
         env = RescaleAction(env, np.full(n, -1.0, np.float32), np.full(n, 1.0, np.float32))
-        env = Monitor(env)
+        if monitor:
+            env = Monitor(env)
         env.reset(seed=seed + rank)
         env.action_space.seed(seed + rank)
         return env
     return _init
 
 
-def make_vec(cfg: dict, n_envs: int, seed: int, vec: str):
+def make_vec(cfg: dict, n_envs: int, seed: int, vec: str, monitor: bool = True):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
     if vec == "native":
         from stable_baselines3.common.vec_env import VecMonitor
         from larynx_env.vector.sb3 import LarynxVecEnv
         return VecMonitor(LarynxVecEnv(cfg["env_id"], n_envs, seed=seed, rescale_actions=True,
                                        task_options=cfg["task"] or None, **cfg["env"]))
-    fns = [make_env_fn(cfg["env_id"], cfg["env"], cfg["task"], seed, i) for i in range(n_envs)]
+    fns = [make_env_fn(cfg["env_id"], cfg["env"], cfg["task"], seed, i, monitor) for i in range(n_envs)]
     if vec == "subproc" and n_envs > 1:
         return SubprocVecEnv(fns, start_method="fork" if platform.system() == "Linux" else "spawn")
     return DummyVecEnv(fns)
+
+
+def resume_stats(ckpt: Path):
+    """VecNormalize statistics that belong to a checkpoint or final model, or None.
+
+    ``checkpoints/model_<N>_steps.zip`` pairs with ``model_vecnormalize_<N>_steps.pkl``
+    (SB3's CheckpointCallback names); a run's ``model.zip`` with ``vecnormalize.pkl``.
+    """
+    stem = ckpt.stem
+    if stem.endswith("_steps"):
+        prefix, _, rest = stem.rpartition("_")[0].rpartition("_")
+        cand = ckpt.with_name(f"{prefix}_vecnormalize_{rest}_steps.pkl")
+        if cand.exists():
+            return cand
+    cand = ckpt.with_name("vecnormalize.pkl")
+    return cand if cand.exists() else None
 
 
 def versions() -> dict:
@@ -130,6 +147,7 @@ def main(argv=None) -> int:
     p.add_argument("--vec", choices=VEC_MODES)
     p.add_argument("--resume", help="checkpoint .zip (its *_vecnormalize.pkl is loaded too) to continue from")
     p.add_argument("--eval-episodes", type=int, help="episodes of the final evaluation table")
+    p.add_argument("--checkpoint-freq", type=int, help="env steps between checkpoints (0 = none)")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar (it is shown only when stdout is a terminal anyway)")
     p.add_argument("--no-eval", action="store_true", help="skip the final evaluation table")
@@ -141,7 +159,8 @@ def main(argv=None) -> int:
         p.error(str(exc))
     tr = cfg["train"]
     for key, val in (("total_timesteps", args.total_timesteps), ("seed", args.seed), ("n_envs", args.n_envs),
-                     ("vec", args.vec), ("final_eval_episodes", args.eval_episodes)):
+                     ("vec", args.vec), ("final_eval_episodes", args.eval_episodes),
+                     ("checkpoint_freq", args.checkpoint_freq)):
         if val is not None:
             tr[key] = val
     if tr["total_timesteps"] < 1 or tr["n_envs"] < 1:
@@ -158,16 +177,17 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     (out / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
     venv = make_vec(cfg, tr["n_envs"], tr["seed"], tr["vec"])
-    eval_env = make_vec(cfg, 1, tr["seed"] + 10_000, "dummy")
-    if tr["vec"] == "native":       # same wrapper stack as the training env (normalisation sync)
+    native = tr["vec"] == "native"
+    eval_env = make_vec(cfg, 1, tr["seed"] + 10_000, "dummy", monitor=not native)
+    if native:                      # same wrapper stack as the training env (normalisation sync)
         from stable_baselines3.common.vec_env import VecMonitor
         eval_env = VecMonitor(eval_env)
     algo_cls = {"ppo": PPO, "sac": SAC}[tr["algo"]]
     if args.resume:
         ckpt = Path(args.resume)
-        stats = ckpt.with_name(ckpt.name.replace(".zip", "").replace("_steps", "") + "_vecnormalize.pkl")
-        cands = [stats] + sorted(ckpt.parent.glob(f"*vecnormalize_{ckpt.stem.split('_')[-2]}_steps.pkl"))
-        stats = next((c for c in cands if c.exists()), None)
+        if not ckpt.is_file():
+            p.error(f"--resume: no such checkpoint {str(ckpt)!r}")
+        stats = resume_stats(ckpt)
         if stats is not None:
             venv = VecNormalize.load(str(stats), venv)
         elif tr["normalize_obs"] or tr["normalize_reward"]:

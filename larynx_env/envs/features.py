@@ -96,8 +96,10 @@ def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
         la, lb, lc = math.log(a), math.log(b), math.log(c)
         d = la - 2.0 * lb + lc
         if d < 0.0:
-            p = 0.5 * (la - lc) / d
-            return math.exp(lb - 0.25 * (la - lc) * p)
+            # vertex of the parabola through the three log magnitudes, kept within half a
+            # bin (it lies there whenever b is a local maximum; at a band edge it may not)
+            p = min(0.5, max(-0.5, 0.5 * (la - lc) / d))
+            return math.exp(lb + 0.5 * p * (lc - la) + 0.5 * p * p * d)
     return b
 
 
