@@ -45,7 +45,6 @@ Outputs in ``--out`` (default ``outputs/cocontraction``): ``cocontraction_sets.c
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
@@ -60,6 +59,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from tqdm import tqdm  # noqa: E402
+
+from scripts_common import write_rows_csv  # noqa: E402  (scripts/ is on sys.path)
 
 MUSCLES = ("LCA", "IA", "PCA", "CT", "TA")
 IPA = {"AE": "æ", "V": "ʌ", "A": "ɑ", "e": "e", "E": "ɛ", "I": "ɪ", "i": "i", "o": "o", "u": "u", "U": "ʊ",
@@ -373,19 +374,6 @@ def print_table(sets, summary, vowels, ps) -> None:
         print(line)
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    keys: list[str] = []
-    for r in rows:
-        for k in r:
-            if k not in keys:
-                keys.append(k)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        wr = csv.DictWriter(fh, fieldnames=keys)
-        wr.writeheader()
-        for r in rows:
-            wr.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
-
-
 def plot_summary(sets, summary, path: Path, title: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -587,9 +575,9 @@ def main(argv=None) -> int:
             r["search_residual_max"] = float(np.max(np.abs(s["residual"])))
             r["search_evals"] = s["evals"]
         set_rows.append(r)
-    write_csv(args.out / "cocontraction_sets.csv", set_rows)
-    write_csv(args.out / "cocontraction_per_vowel.csv", rows)
-    write_csv(args.out / "cocontraction_summary.csv", summary)
+    write_rows_csv(args.out / "cocontraction_sets.csv", set_rows)
+    write_rows_csv(args.out / "cocontraction_per_vowel.csv", rows)
+    write_rows_csv(args.out / "cocontraction_summary.csv", summary)
     plot_summary(sets, summary, args.out / "cocontraction.png",
                  f"Co-contraction study ({title_target}): mean ± SD over {len(vowels)} vowel(s), "
                  f"{args.ps:g} Pa, {args.duration:g} s, noise off")

@@ -20,7 +20,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
@@ -35,6 +34,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from tqdm import tqdm  # noqa: E402
+
+from scripts_common import write_rows_csv  # noqa: E402  (scripts/ is on sys.path)
 
 VOWELS = ("AE", "i", "A", "u", "o", "e", "none")
 IPA = {"AE": "/æ/", "i": "/i/", "A": "/ɑ/", "u": "/u/", "o": "/o/", "e": "/e/", "none": "non-interactive"}
@@ -191,17 +192,6 @@ def plot_maps(rows: list[dict], path: Path, vowels, pressures, levels) -> None:
     plt.close(fig)
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    if not rows:
-        path.write_text("")
-        return
-    keys = list(rows[0])
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -251,10 +241,10 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     order = {v: i for i, v in enumerate(vowels)}
     rows.sort(key=lambda r: (order[r["vowel"]], r["ps_Pa"], r["a_CT"], r["a_TA"]))
-    write_csv(args.out / "fig7_maps.csv", rows)
+    write_rows_csv(args.out / "fig7_maps.csv", rows)
     plot_maps(rows, args.out / "fig7_maps.png", vowels, pressures, levels)
     comp, lines = compare_with_ref(rows)
-    write_csv(args.out / "fig7_ref_comparison.csv", comp)
+    write_rows_csv(args.out / "fig7_ref_comparison.csv", comp)
 
     print(f"\n{n_runs} runs in {wall:.1f} s with {workers} worker(s) "
           f"({wall / max(n_runs, 1) * workers * 1e3:.1f} ms per run and worker)")

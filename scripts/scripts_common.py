@@ -55,3 +55,17 @@ def write_table(results: dict, stem: Path) -> None:
         w.writerow(["agent"] + cols)
         for a, r in results.items():
             w.writerow([a] + [r.get(c, "") for c in cols])
+
+
+def write_rows_csv(path, rows: list[dict]) -> None:
+    """Write dict rows as CSV; the columns are the union of the rows' keys, None -> empty."""
+    keys: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in keys:
+                keys.append(k)
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})

@@ -24,7 +24,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
@@ -39,6 +38,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from tqdm import tqdm  # noqa: E402
+
+from scripts_common import write_rows_csv  # noqa: E402  (scripts/ is on sys.path)
 
 from larynx_env.presets import ACTIVATION_SETS as SETS  # noqa: E402
 from larynx_env.vocal_tracts import TABLE3_VOWELS  # noqa: E402
@@ -210,19 +211,6 @@ def print_tables(rows: list[dict], summary: list[dict], vowels) -> None:
         print(f"  {r['ipa']:<3}" + " ".join(cells))
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    keys: list[str] = []
-    for r in rows:
-        for k in r:
-            if k not in keys:
-                keys.append(k)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in keys})
-
-
 def plot_summary(summary: list[dict], path: Path, vowels) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -326,8 +314,8 @@ def main(argv=None) -> int:
             for j, k in enumerate(REF_I_VOWELS_KEYS):
                 r[f"ref_{k}"] = REF_I_VOWELS[r["vowel"]][j]
     summary = summarize(rows, vowels)
-    write_csv(args.out / "table3_per_vowel.csv", rows)
-    write_csv(args.out / "table3_summary.csv", summary)
+    write_rows_csv(args.out / "table3_per_vowel.csv", rows)
+    write_rows_csv(args.out / "table3_summary.csv", summary)
     plot_summary(summary, args.out / "table3.png", vowels)
     plot_vowels_set_i(rows, args.out / "table3_vowels_setI.png")
     print_tables(rows, summary, vowels)

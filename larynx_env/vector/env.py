@@ -54,15 +54,19 @@ def merge_infos(env_infos: list) -> dict:
         if isinstance(first, dict):
             arr = merge_infos([v if isinstance(v, dict) else None for v in vals])
         else:
-            if type(first) in (int, float, bool) or issubclass(type(first), np.number):
-                arr = np.zeros(n, dtype=type(first))
-            elif isinstance(first, np.ndarray):
-                arr = np.zeros((n,) + first.shape, dtype=first.dtype)
+            scalar = type(first) in (int, float, bool) or issubclass(type(first), np.number)
+            if scalar and mask.all() and all(type(v) is type(first) for v in vals):
+                arr = np.array(vals, dtype=type(first))        # same values as element-wise filling
             else:
-                arr = np.full(n, fill_value=None, dtype=object)
-            for i, v in enumerate(vals):
-                if v is not _MISSING:
-                    arr[i] = v
+                if scalar:
+                    arr = np.zeros(n, dtype=type(first))
+                elif isinstance(first, np.ndarray):
+                    arr = np.zeros((n,) + first.shape, dtype=first.dtype)
+                else:
+                    arr = np.full(n, fill_value=None, dtype=object)
+                for i, v in enumerate(vals):
+                    if v is not _MISSING:
+                        arr[i] = v
         out[key] = arr
         out[f"_{key}"] = mask
     return out
