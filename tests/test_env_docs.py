@@ -36,10 +36,19 @@ def _env_tables():
 
 
 # ---------------------------------------------------------------------- docs
-def test_generated_tables_up_to_date():
+@pytest.mark.parametrize("doc", [DOC, ROOT / "README.md"], ids=["docs", "readme"])
+def test_generated_tables_up_to_date(doc):
     mod = _env_tables()
-    text = DOC.read_text(encoding="utf-8")
-    assert mod.generated_block() in text, "run: python scripts/env_tables.py --update docs/environments.md"
+    text = doc.read_text(encoding="utf-8")
+    assert mod.generated_block() in text, f"run: python scripts/env_tables.py --update {doc.relative_to(ROOT)}"
+
+
+def test_readme_rollout_example_runs():
+    """The README's five-line scripted rollout runs."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    code = re.search(r"A scripted rollout in five lines:\s*```python\n(.*?)```", text, re.S).group(1)
+    assert len(code.strip().splitlines()) <= 5
+    exec(compile(code, "README.md", "exec"), {})
 
 
 def test_doc_tables_cover_every_env_and_feature():
