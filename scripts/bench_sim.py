@@ -146,6 +146,7 @@ def main(argv=None) -> int:
     meas["chunks_record_true"] = best_of(chunked(True), repeats, f"{args.chunk}-sample chunks, record=True")
     meas["chunks_record_false"] = best_of(chunked(False), repeats, f"{args.chunk}-sample chunks, record=False")
     r = larynx_env.simulate(SET_I, 800.0, "i", duration=max(duration, 0.25), noise=False)
+    r.measures()                                   # first call imports scipy.signal
     t0 = time.perf_counter()
     for _ in range(repeats):
         r.measures()
