@@ -5,12 +5,12 @@ coordinated activation of the five intrinsic laryngeal muscles", as specified in
 """
 from .validation import MUSCLES
 from .vocal_tracts import VOWELS
-from .posture import posture, PostureResult
+from .posture import posture, PostureResult, rest_x02
 from .simulator import SimulationError, Simulator
 from .simulate import simulate, SimulationResult
 from .measures import measures  # noqa: E402  (the function; the module stays importable as larynx_env.measures)
 
 
 __version__ = "0.1.0"
-__all__ = ["MUSCLES", "VOWELS", "posture", "PostureResult", "simulate", "SimulationResult",
+__all__ = ["MUSCLES", "VOWELS", "posture", "PostureResult", "rest_x02", "simulate", "SimulationResult",
            "Simulator", "SimulationError", "measures"]
