@@ -112,6 +112,10 @@ def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, 
     return phonation_features_batch(win[None], x02_rest, distance, fs)[0]
 
 
+#: the output columns the phonation features read (a batched env slides only these)
+WINDOW_COLUMNS = (L.OUT_AG, L.OUT_U, L.OUT_PO, L.OUT_ULIPS, L.OUT_PCOL, L.OUT_APGO, L.OUT_STRAIN, L.OUT_X02)
+
+
 def _column(wins: np.ndarray, j: int) -> np.ndarray:
     return np.ascontiguousarray(wins[:, :, j])
 

@@ -279,19 +279,23 @@ class LarynxVectorEnv(VectorEnv):
     def _shift_and_features(self) -> list:
         """Slide every window by this step's output and compute all features.
 
-        Exactly ``LarynxEnv._apply_output`` + ``phonation_features`` per env; the batch is cut
-        into one part per thread (numpy releases the GIL in the copies and FFTs).
+        The features equal ``LarynxEnv._apply_output`` + ``phonation_features`` per env; only
+        the window columns the features read are slid (``features.WINDOW_COLUMNS``: the
+        sub-envs' windows hold stale values in the others, which nothing in a vector env
+        reads). The batch is cut into one part per thread (numpy releases the GIL in the
+        copies and FFTs).
         """
         e0 = self.envs[0]
         n, W = self._n, self._wins.shape[2]
 
         def part(sl):
             wins, out = self._wins[sl], self._out[sl]
-            if n >= W:
-                wins[:] = out[:, :, -W:]
-            else:
-                wins[:, :, :-n] = wins[:, :, n:]
-                wins[:, :, -n:] = out
+            for j in F.WINDOW_COLUMNS:          # the other columns are not read by anything here
+                if n >= W:
+                    wins[:, j] = out[:, j, -W:]
+                else:
+                    wins[:, j, :-n] = wins[:, j, n:]
+                    wins[:, j, -n:] = out[:, j]
             return F.phonation_features_batch(wins.transpose(0, 2, 1), e0.x02_rest, e0.cfg.spl_distance)
 
         B = self.num_envs
