@@ -193,7 +193,7 @@ def posture_advance(state, tissue, act, out):
 
     Parameters
     ----------
-    state : float64[STATE_SIZE], updated in place.
+    state : float64[STATE_SIZE], updated in place (the sample counter advances 5 per step).
     tissue : float64[7, N_TISSUE_PARAMS]
     act : float64[n, 5], activation of each step.
     out : float64[n, N_POSTURE_OUT], filled with the outputs after each step.
@@ -206,6 +206,7 @@ def posture_advance(state, tissue, act, out):
     n = act.shape[0]
     for k in range(n):
         posture_step(state, tissue, act[k])
+        state[L.N_SAMPLE] += 5.0                 # a posture step spans 5 audio samples (U1)
         out[k, L.PO_STRAIN] = state[L.STRAIN]
         out[k, L.PO_X02] = state[L.X02]
         out[k, L.PO_Y02] = state[L.Y02]

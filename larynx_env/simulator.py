@@ -152,7 +152,6 @@ class Simulator:
         rows = np.ascontiguousarray(activation_rows, dtype=float)
         out = np.empty((rows.shape[0], L.N_POSTURE_OUT))
         bad = posture_advance(self.state, self.tissue, rows, out)
-        self.state[L.N_SAMPLE] += 5 * rows.shape[0]
         if bad >= 0:
             raise posture_divergence_error(self.time)
         return out

@@ -105,7 +105,5 @@ def tract_pair(vowel: str = "A", tract_set: str = "story2008"):
         is outside the paper's validation (D33).
     """
     v = canonical_vowel(vowel) if tract_set == "story2008" else vowel
-    if v != "none" and tract_set == "story2008" and v not in VOWELS:
-        raise ValueError(f"vowel: unknown vowel {vowel!r}; valid: {', '.join(VOWELS)}")
     sub, sup = _tracts(v, tract_set)
     return sub.copy(), sup.copy()

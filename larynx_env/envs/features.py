@@ -219,7 +219,3 @@ class Packer:
         v[~np.isfinite(v)] = 0.0
         return np.minimum(np.maximum(v, self.low), self.high).astype(np.float32)
 
-
-def pack(values: dict, features) -> np.ndarray:
-    """float32 observation vector of ``features`` from ``values`` (clipped, NaN -> 0)."""
-    return Packer(features)(values)

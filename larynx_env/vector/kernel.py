@@ -5,7 +5,6 @@ import numba
 from numba import njit, prange
 
 from ..kernel import advance
-from ..layout import N_SAMPLE
 from ..posture_model import posture_advance
 
 
@@ -47,7 +46,6 @@ def posture_batch(states, tissue, act, out, status, active):
         status[b] = -1
         if active[b]:
             status[b] = posture_advance(states[b], tissue[b], act[b], out[b])
-            states[b, N_SAMPLE] += 5.0 * act.shape[1]
 
 
 def set_threads(n: int | None) -> int:
