@@ -36,6 +36,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numba import njit, prange
 from scipy import fft as _sfft
 
 
@@ -365,71 +366,108 @@ def f0_refined(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000
     fmax = _check_fs(fmax, "fmax")
     if not fmin < fmax:
         raise ValueError(f"fmin must be smaller than fmax, got fmin={fmin}, fmax={fmax}")
-    f0, strength = f0_refined_batch(x[None, :], fs, fmin, fmax, threshold)
-    return float(f0[0]), float(strength[0])
+    lag_lo, lag_hi, nfft = f0_lag_range(x.size, fs, fmin, fmax)
+    f0, strength = f0_refined_row(np.ascontiguousarray(x, dtype=np.float64), fs, lag_lo, lag_hi, nfft,
+                                  float(threshold))
+    return float(f0), float(strength)
+
+
+def f0_lag_range(n: int, fs: float, fmin: float, fmax: float) -> tuple[int, int, int]:
+    """Lags searched by :func:`f0_refined` on ``n`` samples, and the FFT length it uses.
+
+    Returns ``(lag_lo, lag_hi, nfft)``: lags ``lag_lo .. lag_hi`` (samples) are searched
+    (``lag_hi - lag_lo < 2``: too short, unvoiced); ``nfft`` is the smallest 2-3-5-smooth
+    length >= ``n + lag_hi + 2``, with which the circular autocorrelation equals the
+    linear one at every lag read (``lag_hi + 1`` included).
+    """
+    lag_lo = max(2, int(math.floor(fs / fmax)))
+    lag_hi = min(int(math.ceil(fs / fmin)), n // 2)
+    return lag_lo, lag_hi, _sfft.next_fast_len(n + lag_hi + 2, real=True)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def f0_refined_row(x, fs, lag_lo, lag_hi, nfft, threshold):
+    """:func:`f0_refined` of one finite signal ``x`` (compiled; lags from :func:`f0_lag_range`).
+
+    Returns ``(f0, strength)``.
+    """
+    n = x.shape[0]
+    if lag_hi - lag_lo < 2:
+        return 0.0, 0.0
+    m = 0.0
+    scale = 0.0
+    for i in range(n):
+        m += x[i]
+        scale = max(scale, abs(x[i]))
+    m /= n
+    xc = np.empty(n)
+    cs = np.empty(n + 1)                       # cs[k] = energy of xc[0 .. k-1]
+    cs[0] = 0.0
+    for i in range(n):
+        xc[i] = x[i] - m
+        cs[i + 1] = cs[i] + xc[i] * xc[i]
+    etot = cs[n]
+    if etot <= 0.0 or etot <= (1e-12 * scale) ** 2 * n:
+        return 0.0, 0.0                        # constant signal
+    spec = np.fft.rfft(xc, nfft)
+    pw = np.empty(spec.shape[0])
+    for k in range(spec.shape[0]):
+        pw[k] = spec[k].real * spec[k].real + spec[k].imag * spec[k].imag
+    ac = np.fft.irfft(pw, nfft)               # linear autocorrelation at lags < nfft - n
+    nl = lag_hi - lag_lo + 3                   # lags lag_lo - 1 .. lag_hi + 1
+    r = np.empty(nl)
+    for j in range(nl):
+        lag = lag_lo - 1 + j
+        den = math.sqrt(max(cs[n - lag], 0.0) * max(etot - cs[lag], 0.0))
+        r[j] = ac[lag] / den if den > 1e-300 else 0.0
+    # local maxima strictly inside (three samples around each)
+    rmax = -np.inf
+    mid_max = -np.inf
+    for j in range(1, nl - 1):
+        mid_max = max(mid_max, r[j])
+        if r[j] >= r[j - 1] and r[j] > r[j + 1]:
+            rmax = max(rmax, r[j])
+    if rmax == -np.inf:                        # no peak: strength is the largest correlation
+        return 0.0, min(1.0, max(0.0, mid_max))
+    if not rmax > 0.0:                         # no positive peak: unvoiced
+        return 0.0, 0.0
+    sel = 1
+    for j in range(1, nl - 1):                 # smallest-lag peak within 90 % of the highest
+        if r[j] >= r[j - 1] and r[j] > r[j + 1] and r[j] >= 0.9 * rmax:
+            sel = j
+            break
+    ym, y0, yp = r[sel - 1], r[sel], r[sel + 1]
+    den2 = ym - 2.0 * y0 + yp
+    delta = 0.5 * (ym - yp) / den2 if den2 < 0.0 else 0.0
+    delta = min(0.5, max(-0.5, delta))
+    st = min(1.0, max(0.0, y0 - 0.25 * (ym - yp) * delta))
+    if st >= threshold:
+        return fs / (lag_lo - 1 + sel + delta), st
+    return 0.0, st
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _f0_rows(x, fs, lag_lo, lag_hi, nfft, threshold, f0, strength):
+    for i in prange(x.shape[0]):
+        f0[i], strength[i] = f0_refined_row(x[i], fs, lag_lo, lag_hi, nfft, threshold)
 
 
 def f0_refined_batch(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000.0,
                      threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """:func:`f0_refined` of every row of ``x`` (B, L) at once (no input checks).
 
-    Each row gets exactly the result of :func:`f0_refined` on it (that function calls
-    this one with B = 1), so batched environments observe the same values as single ones.
+    Rows are computed in parallel by the compiled :func:`f0_refined_row`; each gets
+    exactly the result of :func:`f0_refined` on it.
 
     Returns
     -------
     (f0, strength) : float64 arrays of shape (B,).
     """
-    x = np.asarray(x, dtype=np.float64)
-    B, L = x.shape
-    f0 = np.zeros(B)
-    strength = np.zeros(B)
-    lag_lo = max(2, int(math.floor(fs / fmax)))
-    lag_hi = min(int(math.ceil(fs / fmin)), L // 2)
-    if lag_hi - lag_lo < 2:
-        return f0, strength
-    xc = x - np.mean(x, axis=1, keepdims=True)
-    e = xc * xc
-    etot = np.sum(e, axis=1)
-    scale = np.max(np.abs(x), axis=1)
-    live = ~((etot <= 0.0) | (etot <= (1e-12 * scale) ** 2 * L))
-    if not np.any(live):
-        return f0, strength
-    cs = np.concatenate((np.zeros((B, 1)), np.cumsum(e, axis=1)), axis=1)
-    lags = np.arange(lag_lo - 1, lag_hi + 2)               # with one neighbour each side
-    nfft = 1 << (2 * L - 2).bit_length()                   # power of two >= 2L - 1 (fastest here)
-    spec = np.fft.rfft(xc, nfft, axis=1)                    # rows are independent of each other
-    num = np.fft.irfft(spec.real**2 + spec.imag**2, nfft, axis=1)[:, lags]
-    e0 = cs[:, L - lags]                                    # energy of x[0 .. L-1-l]
-    e1 = etot[:, None] - cs[:, lags]                        # energy of x[l .. L-1]
-    den = np.sqrt(np.maximum(e0, 0.0) * np.maximum(e1, 0.0))
-    ok = den > 1e-300
-    r = np.where(ok, num / np.where(ok, den, 1.0), 0.0)
-    # local maxima strictly inside (so three samples exist around each)
-    mid = r[:, 1:-1]
-    is_pk = (mid >= r[:, :-2]) & (mid > r[:, 2:])
-    has_pk = np.any(is_pk, axis=1)
-    rows = np.arange(B)
-    # no peak: strength is the largest interior correlation, f0 = 0
-    no_pk = live & ~has_pk
-    strength[no_pk] = np.clip(np.max(mid[no_pk], axis=1), 0.0, 1.0) if np.any(no_pk) else 0.0
-    rmax = np.max(np.where(is_pk, mid, -np.inf), axis=1)
-    cand = live & has_pk & (rmax > 0.0)                     # no positive peak: unvoiced, strength 0
-    if not np.any(cand):
-        return f0, strength
-    first = np.argmax(is_pk & (mid >= 0.9 * rmax[:, None]), axis=1)
-    sel = first + 1                                         # index in r
-    ym, y0, yp = r[rows, sel - 1], r[rows, sel], r[rows, sel + 1]
-    den2 = ym - 2.0 * y0 + yp
-    with np.errstate(divide="ignore", invalid="ignore"):
-        delta = np.where(den2 < 0.0, 0.5 * (ym - yp) / np.where(den2 < 0.0, den2, 1.0), 0.0)
-    delta = np.clip(delta, -0.5, 0.5)
-    peak = y0 - 0.25 * (ym - yp) * delta
-    st = np.clip(peak, 0.0, 1.0)
-    voiced = cand & (st >= threshold)
-    strength[cand] = st[cand]
-    lag = lags[sel] + delta
-    f0[voiced] = fs / lag[voiced]
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    lag_lo, lag_hi, nfft = f0_lag_range(x.shape[1], fs, fmin, fmax)
+    f0 = np.zeros(x.shape[0])
+    strength = np.zeros(x.shape[0])
+    _f0_rows(x, float(fs), lag_lo, lag_hi, nfft, float(threshold), f0, strength)
     return f0, strength
 
 

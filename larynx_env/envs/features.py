@@ -11,10 +11,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba import njit, prange
 
 from .. import layout as L
 from ..constants import FS, RHO
-from ..measures import f0_refined_batch
+from ..measures import f0_lag_range, f0_refined_row
 
 P_REF = 2.0e-5          # Pa
 VOICING_THRESHOLD = 0.5
@@ -72,26 +73,34 @@ ACTIVATION_FEATURES = tuple(
 LUNG_FEATURE = Feature("lung_pressure", "kPa", 0.0, 10.0, "current lung pressure P_L")
 
 
+#: phonation feature names, in observation order (the columns of :func:`phonation_feature_array`)
+PHONATION_NAMES = tuple(f.name for f in PHONATION_FEATURES)
+#: the output columns the phonation features read (a batched env slides only these)
+WINDOW_COLUMNS = (L.OUT_AG, L.OUT_U, L.OUT_PO, L.OUT_ULIPS, L.OUT_PCOL, L.OUT_APGO, L.OUT_STRAIN, L.OUT_X02)
+
+
 @lru_cache(maxsize=8)
-def _hann(n: int) -> np.ndarray:
+def _analysis(n: int, fs: float):
+    """Constants of the analysis of an ``n``-sample window: Hann window, FFT length, f0 lags."""
     w = np.hanning(n)
     w.flags.writeable = False
-    return w
+    nfft = 1 << (2 * n - 1).bit_length()        # spectra: power of two >= 2n
+    lag_lo, lag_hi, nfft_ac = f0_lag_range(n, fs, 50.0, 1000.0)
+    return w, nfft, lag_lo, lag_hi, nfft_ac
 
 
-@lru_cache(maxsize=8)
-def _nfft(n: int) -> int:
-    return 1 << (2 * n - 1).bit_length()        # power of two >= 2n (fastest with numpy's FFT)
-
-
-def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
+@njit(cache=True, nogil=True, error_model="numpy")
+def _peak(su, fc, bw, df):
     """Largest magnitude of ``su`` within fc ± bw, refined by parabolic interpolation in log magnitude."""
-    lo = int(max(1, math.floor((fc - bw) / df)))
-    hi = int(min(su.size - 2, math.ceil((fc + bw) / df)))
+    lo = int(max(1.0, math.floor((fc - bw) / df)))
+    hi = int(min(su.shape[0] - 2.0, math.ceil((fc + bw) / df)))
     if hi < lo:
         return 0.0
-    k = lo + int(np.argmax(su[lo:hi + 1]))
-    a, b, c = float(su[k - 1]), float(su[k]), float(su[k + 1])
+    k = lo
+    for j in range(lo + 1, hi + 1):
+        if su[j] > su[k]:
+            k = j
+    a, b, c = su[k - 1], su[k], su[k + 1]
     if a > 0.0 and b > 0.0 and c > 0.0:
         la, lb, lc = math.log(a), math.log(b), math.log(c)
         d = la - 2.0 * lb + lc
@@ -103,90 +112,133 @@ def _peak(su: np.ndarray, fc: float, bw: float, df: float) -> float:
     return b
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _centred_windowed(x, w, nfft):
+    """rfft of ``(x - mean(x)) * w`` zero-padded to ``nfft``."""
+    n = x.shape[0]
+    m = 0.0
+    for i in range(n):
+        m += x[i]
+    m /= n
+    y = np.empty(n)
+    for i in range(n):
+        y[i] = (x[i] - m) * w[i]
+    return np.fft.rfft(y, nfft)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def window_features(sig, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
+    """The phonation features of one window, in :data:`PHONATION_NAMES` order, into ``out``.
+
+    ``sig`` is float64[N_OUT, W]: one analysis window, a row per output signal
+    (``layout.OUT_*``). Values are in the units of :data:`PHONATION_FEATURES`, unclipped.
+    """
+    ag, ug, po, ulips, pcol = sig[L.OUT_AG], sig[L.OUT_U], sig[L.OUT_PO], sig[L.OUT_ULIPS], sig[L.OUT_PCOL]
+    n = ag.shape[0]
+    f0, voicing = f0_refined_row(ag, fs, lag_lo, lag_hi, nfft_ac, VOICING_THRESHOLD)
+    if f0 == 0.0 and voicing >= VOICING_THRESHOLD:
+        voicing = 0.0                          # high correlation but no periodicity peak: a slow drift
+    ag_max, ag_min, ag_sum = ag[0], ag[0], 0.0
+    ug_max, ug_min = ug[0], ug[0]
+    drop = -np.inf
+    p2 = 0.0
+    p_col = pcol[0]
+    for i in range(n):
+        ag_max = max(ag_max, ag[i])
+        ag_min = min(ag_min, ag[i])
+        ag_sum += ag[i]
+        ug_max = max(ug_max, ug[i])
+        ug_min = min(ug_min, ug[i])
+        p_col = max(p_col, pcol[i])
+        if i > 0:
+            drop = max(drop, ug[i - 1] - ug[i])
+            d = ulips[i] - ulips[i - 1]
+            p2 += d * d
+    # noise-driven jitter of a non-oscillating glottis is not voice
+    gate = min(1.0, max(0.0, ((ag_max - ag_min) * 1e6 - AG_PP_GATE[0]) / (AG_PP_GATE[1] - AG_PP_GATE[0])))
+    if gate < 1.0:
+        voicing *= gate
+        if voicing < VOICING_THRESHOLD:
+            f0 = 0.0
+    # far-field pressure of a monopole: rho / (4 pi r) dU_lips/dt
+    rms = RHO / (4.0 * math.pi * distance) * fs * math.sqrt(p2 / (n - 1))
+    df = fs / nfft
+    h1h2 = 0.0
+    if f0 > 0.0:
+        spec_u = _centred_windowed(ug, w, nfft)
+        su = np.empty(spec_u.shape[0])
+        for k in range(su.shape[0]):
+            su[k] = abs(spec_u[k])
+        bw = max(0.3 * f0, 2.0 * df)
+        h1, h2 = _peak(su, f0, bw, df), _peak(su, 2.0 * f0, bw, df)
+        if h1 > 0.0 and h2 > 0.0:
+            h1h2 = 20.0 * math.log10(h1 / h2)
+    spec_p = _centred_windowed(po, w, nfft)
+    k4 = int(round(4000.0 / df))
+    lo_e = 0.0
+    hi_e = 0.0
+    for k in range(1, spec_p.shape[0]):
+        e = spec_p[k].real * spec_p[k].real + spec_p[k].imag * spec_p[k].imag
+        if k < k4:
+            lo_e += e
+        else:
+            hi_e += e
+    out[0] = ag_max * 1e6                                  # ag_max, mm²
+    out[1] = ag_min * 1e6                                  # ag_min
+    out[2] = ag_sum / n * 1e6                              # ag_mean
+    out[3] = sig[L.OUT_APGO, n - 1] * 1e6                  # a_pgo
+    out[4] = ug_min * 1e6                                  # dc_flow, mL/s
+    out[5] = (ug_max - ug_min) * 1e6                       # ac_flow
+    out[6] = max(0.0, drop * fs * 1e3)                     # mfdr, L/s²
+    out[7] = f0
+    out[8] = voicing
+    out[9] = 20.0 * math.log10(rms / P_REF) if rms > 0.0 else 0.0      # spl, dB
+    out[10] = h1h2
+    out[11] = 10.0 * math.log10(lo_e / hi_e) if lo_e > 0.0 and hi_e > 0.0 else 0.0   # lh_ratio, dB
+    out[12] = sig[L.OUT_STRAIN, n - 1] * 100.0             # strain, %
+    out[13] = 100.0 * sig[L.OUT_X02, n - 1] / x02_rest     # vp_distance, %
+    out[14] = max(0.0, p_col) * 1e-3                       # contact_pressure, kPa
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _features_parallel(sigs, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
+    for b in prange(sigs.shape[0]):
+        window_features(sigs[b], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+
+
+def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS,
+                            out: np.ndarray | None = None) -> np.ndarray:
+    """Phonation features of a batch of windows, float64[B, len(PHONATION_NAMES)] (unclipped).
+
+    ``sigs`` is float64[B, N_OUT, W] (each signal of each window contiguous is fastest).
+    A batch of one is computed serially; larger batches in parallel over windows (numba
+    threads). Every row equals the result for that window alone.
+    """
+    sigs = np.asarray(sigs, dtype=np.float64)
+    w, nfft, lag_lo, lag_hi, nfft_ac = _analysis(sigs.shape[2], float(fs))
+    if out is None:
+        out = np.empty((sigs.shape[0], len(PHONATION_NAMES)))
+    args = (float(x02_rest), float(distance), float(fs), w, nfft, lag_lo, lag_hi, nfft_ac)
+    if sigs.shape[0] == 1:
+        window_features(sigs[0], *args, out[0])
+    else:
+        _features_parallel(sigs, *args, out)
+    return out
+
+
 def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> dict:
     """Phonation features of an output window (rows = samples, columns ``layout.OUT_*``).
 
     Returns a dict name -> float in the units of :data:`PHONATION_FEATURES`, before clipping.
-    Equal to ``phonation_features_batch(win[None], ...)[0]`` (it is computed that way).
     """
-    return phonation_features_batch(win[None], x02_rest, distance, fs)[0]
-
-
-#: the output columns the phonation features read (a batched env slides only these)
-WINDOW_COLUMNS = (L.OUT_AG, L.OUT_U, L.OUT_PO, L.OUT_ULIPS, L.OUT_PCOL, L.OUT_APGO, L.OUT_STRAIN, L.OUT_X02)
-
-
-def _column(wins: np.ndarray, j: int) -> np.ndarray:
-    return np.ascontiguousarray(wins[:, :, j])
+    row = phonation_feature_array(np.asarray(win).T[None], x02_rest, distance, fs)[0]
+    return dict(zip(PHONATION_NAMES, row.tolist()))
 
 
 def phonation_features_batch(wins: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> list:
-    """:func:`phonation_features` of every window of ``wins`` (B, W, N_OUT) at once.
-
-    Row-wise reductions and FFTs give each row exactly the values of a batch of one, so a
-    batched environment observes what separate environments observe.
-    """
-    ag = _column(wins, L.OUT_AG)
-    ug = _column(wins, L.OUT_U)
-    po = _column(wins, L.OUT_PO)
-    b, n = ag.shape
-    f0, voicing = f0_refined_batch(ag, fs, fmin=50.0, fmax=1000.0, threshold=VOICING_THRESHOLD)
-    # high correlation but no periodicity peak: a slow drift, not voice
-    voicing[(f0 == 0.0) & (voicing >= VOICING_THRESHOLD)] = 0.0
-    ag_max = np.max(ag, axis=1)
-    ag_min = np.min(ag, axis=1)
-    lo, hi = AG_PP_GATE
-    gate = np.minimum(1.0, np.maximum(0.0, ((ag_max - ag_min) * 1e6 - lo) / (hi - lo)))
-    gated = gate < 1.0                     # noise-driven jitter of a non-oscillating glottis is not voice
-    voicing[gated] *= gate[gated]
-    f0[gated & (voicing < VOICING_THRESHOLD)] = 0.0
-    dudt = np.diff(_column(wins, L.OUT_ULIPS), axis=1) * fs
-    p_far = RHO / (4.0 * math.pi * distance) * dudt
-    rms = np.sqrt(np.mean(p_far * p_far, axis=1))
-    # spectra of the flow and the radiated pressure (H1-H2, L/H), all rows in one FFT call
-    w = _hann(n)
-    nfft = _nfft(n)
-    spec = np.fft.rfft(np.concatenate(((ug - np.mean(ug, axis=1, keepdims=True)) * w,
-                                       (po - np.mean(po, axis=1, keepdims=True)) * w)), nfft, axis=1)
-    su = np.abs(spec[:b])
-    spo = spec[b:]
-    sp = spo.real ** 2 + spo.imag ** 2
-    df = fs / nfft
-    k4 = int(round(4000.0 / df))
-    lo_e = np.sum(sp[:, 1:k4], axis=1)
-    hi_e = np.sum(sp[:, k4:], axis=1)
-    ug_min = np.min(ug, axis=1)
-    ug_max = np.max(ug, axis=1)
-    mfdr = np.max(-np.diff(ug, axis=1), axis=1) * fs * 1e3
-    ag_mean = np.mean(ag, axis=1)
-    p_col = np.max(_column(wins, L.OUT_PCOL), axis=1)
-    out = []
-    for i in range(b):
-        h1h2 = 0.0
-        if f0[i] > 0.0:
-            bw = max(0.3 * f0[i], 2 * df)
-            h1, h2 = _peak(su[i], f0[i], bw, df), _peak(su[i], 2 * f0[i], bw, df)
-            if h1 > 0 and h2 > 0:
-                h1h2 = 20.0 * math.log10(h1 / h2)
-        lh = 10.0 * math.log10(lo_e[i] / hi_e[i]) if lo_e[i] > 0 and hi_e[i] > 0 else 0.0
-        out.append({
-            "ag_max": float(ag_max[i]) * 1e6,
-            "ag_min": float(ag_min[i]) * 1e6,
-            "ag_mean": float(ag_mean[i]) * 1e6,
-            "a_pgo": float(wins[i, -1, L.OUT_APGO]) * 1e6,
-            "dc_flow": float(ug_min[i]) * 1e6,
-            "ac_flow": float(ug_max[i] - ug_min[i]) * 1e6,
-            "mfdr": max(0.0, float(mfdr[i])),
-            "f0": float(f0[i]),
-            "voicing": float(voicing[i]),
-            "spl": 20.0 * math.log10(rms[i] / P_REF) if rms[i] > 0 else 0.0,
-            "h1h2": h1h2,
-            "lh_ratio": lh,
-            "strain": float(wins[i, -1, L.OUT_STRAIN]) * 100.0,
-            "vp_distance": 100.0 * float(wins[i, -1, L.OUT_X02]) / x02_rest,
-            "contact_pressure": max(0.0, float(p_col[i])) * 1e-3,
-        })
-    return out
+    """:func:`phonation_features` of every window of ``wins`` (B, W, N_OUT), as a list of dicts."""
+    arr = phonation_feature_array(np.asarray(wins).transpose(0, 2, 1), x02_rest, distance, fs)
+    return [dict(zip(PHONATION_NAMES, row)) for row in arr.tolist()]
 
 
 def posture_features(state: np.ndarray, x02_rest: float) -> dict:
