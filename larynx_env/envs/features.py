@@ -206,6 +206,29 @@ def _features_parallel(sigs, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nf
         window_features(sigs[b], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
 
 
+@njit(cache=True, parallel=True, error_model="numpy")
+def slide_and_features(wins, new, cols, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
+    """Slide each window of ``wins`` (float64[B, N_OUT, W]) by this step's output ``new``
+    (float64[B, N_OUT, n]) in the rows ``cols``, then compute its features into ``out``
+    (float64[B, n_features]); windows in parallel. Rows not in ``cols`` are left as they are."""
+    W = wins.shape[2]
+    n = new.shape[2]
+    for b in prange(wins.shape[0]):
+        for j in cols:
+            if n >= W:
+                wins[b, j, :] = new[b, j, n - W:]
+            else:
+                wins[b, j, :W - n] = wins[b, j, n:].copy()
+                wins[b, j, W - n:] = new[b, j]
+        window_features(wins[b], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+
+
+def analysis_args(n: int, x02_rest: float, distance: float = 0.3, fs: float = FS) -> tuple:
+    """The trailing arguments of :func:`window_features` for ``n``-sample windows."""
+    w, nfft, lag_lo, lag_hi, nfft_ac = _analysis(int(n), float(fs))
+    return float(x02_rest), float(distance), float(fs), w, nfft, lag_lo, lag_hi, nfft_ac
+
+
 def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS,
                             out: np.ndarray | None = None) -> np.ndarray:
     """Phonation features of a batch of windows, float64[B, len(PHONATION_NAMES)] (unclipped).
@@ -215,10 +238,9 @@ def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float =
     threads). Every row equals the result for that window alone.
     """
     sigs = np.asarray(sigs, dtype=np.float64)
-    w, nfft, lag_lo, lag_hi, nfft_ac = _analysis(sigs.shape[2], float(fs))
+    args = analysis_args(sigs.shape[2], x02_rest, distance, fs)
     if out is None:
         out = np.empty((sigs.shape[0], len(PHONATION_NAMES)))
-    args = (float(x02_rest), float(distance), float(fs), w, nfft, lag_lo, lag_hi, nfft_ac)
     if sigs.shape[0] == 1:
         window_features(sigs[0], *args, out[0])
     else:

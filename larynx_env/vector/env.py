@@ -18,7 +18,7 @@ from .. import layout as L
 from ..envs import features as F
 from ..envs.larynx import LarynxEnv
 from ..simulator import SimulationError, divergence_error, posture_divergence_error
-from .kernel import advance_batch, posture_batch, set_threads
+from .kernel import advance_batch, advance_blocks, block_size, posture_batch, set_threads
 
 
 def _env_kwargs(env_id: str, config: dict) -> dict:
@@ -147,6 +147,11 @@ class LarynxVectorEnv(VectorEnv):
         else:
             self._act = np.zeros((B, n // 5, 5))
             self._out = np.zeros((B, n // 5, L.N_POSTURE_OUT))
+        # the block kernel needs equal section counts (true whenever the envs share a vowel)
+        self._blocks = bool(len(set(self._sub[:, L.TR_N])) == 1 and len(set(self._sup[:, L.TR_N])) == 1)
+        self._feat_args = F.analysis_args(e0.window_n, e0.x02_rest, e0.cfg.spl_distance) if self.phonation else ()
+        self._feat_cols = np.array(F.WINDOW_COLUMNS, dtype=np.int64)
+        self._feat_out = np.zeros((B, len(F.PHONATION_NAMES)))
         self._status = np.zeros(B, dtype=np.int64)
         self._active = np.zeros(B, dtype=np.bool_)
         self._obs = np.zeros((B,) + self.single_observation_space.shape, dtype=self.single_observation_space.dtype)
@@ -154,7 +159,6 @@ class LarynxVectorEnv(VectorEnv):
         self._terminations = np.zeros(B, dtype=np.bool_)
         self._truncations = np.zeros(B, dtype=np.bool_)
         self._autoreset_envs = np.zeros(B, dtype=np.bool_)
-        self._pool = None
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options=None):
@@ -225,7 +229,11 @@ class LarynxVectorEnv(VectorEnv):
                 self._pl[i] = pl
                 self._w[i] = env.sim.rng.standard_normal(self._n) if env.sim.noise else 0.0
 
-        if self.phonation:
+        if self.phonation and self._blocks:
+            advance_blocks(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
+                           self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, active,
+                           block_size(int(np.count_nonzero(active)), self.threads))
+        elif self.phonation:
             advance_batch(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
                           self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, active)
         else:
@@ -277,40 +285,16 @@ class LarynxVectorEnv(VectorEnv):
         return env_infos, finals
 
     def _shift_and_features(self) -> list:
-        """Slide every window by this step's output and compute all features.
+        """Slide every window by this step's output and compute all features (one parallel call).
 
         The features equal ``LarynxEnv._apply_output`` + ``phonation_features`` per env; only
-        the window columns the features read are slid (``features.WINDOW_COLUMNS``: the
+        the window rows the features read are slid (``features.WINDOW_COLUMNS``: the
         sub-envs' windows hold stale values in the others, which nothing in a vector env
-        reads). The batch is cut into one part per thread (numpy releases the GIL in the
-        copies and FFTs).
+        reads).
         """
-        e0 = self.envs[0]
-        n, W = self._n, self._wins.shape[2]
-
-        def part(sl):
-            wins, out = self._wins[sl], self._out[sl]
-            for j in F.WINDOW_COLUMNS:          # the other columns are not read by anything here
-                if n >= W:
-                    wins[:, j] = out[:, j, -W:]
-                else:
-                    wins[:, j, :-n] = wins[:, j, n:]
-                    wins[:, j, -n:] = out[:, j]
-            return F.phonation_features_batch(wins.transpose(0, 2, 1), e0.x02_rest, e0.cfg.spl_distance)
-
-        B = self.num_envs
-        k = min(self.threads, max(1, B // 8))
-        if k <= 1:
-            return part(slice(0, B))
-        if self._pool is None:
-            from concurrent.futures import ThreadPoolExecutor
-            self._pool = ThreadPoolExecutor(max_workers=k)
-        edges = np.linspace(0, B, k + 1).astype(int)
-        parts = self._pool.map(part, [slice(a, b) for a, b in zip(edges[:-1], edges[1:])])
-        return [f for p in parts for f in p]
+        F.slide_and_features(self._wins, self._out, self._feat_cols, *self._feat_args, self._feat_out)
+        names = F.PHONATION_NAMES
+        return [dict(zip(names, row)) for row in self._feat_out.tolist()]
 
     def close_extras(self, **kwargs):
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
         self.envs = []

@@ -1,11 +1,19 @@
 """Batched stepping: advance many independent larynges in one compiled, parallel call."""
 from __future__ import annotations
 
+import math
+
 import numba
+import numpy as np
 from numba import njit, prange
 
+from .. import layout as L
+from ..constants import C_AIR, R_GLOTTIS, R_LUNG, RHO
+from ..flow import aspiration_noise, glottal_flow
 from ..kernel import advance
-from ..posture_model import posture_advance
+from ..posture_model import posture_advance, posture_step
+from ..rules import apply_rules
+from ..tbcm import membranous_area, tbcm_step
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -34,6 +42,194 @@ def advance_batch(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
         if active[b]:
             status[b] = advance(states[b], tissue[b], vf[b], sub[b], sup[b], act[b], pl[b], noise_w[b],
                                 use_noise[b], out[b])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _soa_params(tp, idx, n):
+    """Attenuations and reflection coefficients of the tracts of envs ``idx``, float64[n, m] each."""
+    m = idx.shape[0]
+    att = np.empty((n, m))
+    refl = np.zeros((n, m))
+    for e in range(m):
+        for j in range(n):
+            att[j, e] = tp[idx[e], L.TR_ATT + j]
+        for j in range(n - 1):
+            refl[j, e] = tp[idx[e], L.TR_REFL + j]
+    return att, refl
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _half_step(f, b, att, refl, j0, n):
+    """Junctions j0, j0 + 2, ... of a tract for every env of a block (W4), env-minor arrays."""
+    m = f.shape[1]
+    for j in range(j0, n - 1, 2):
+        for e in range(m):                     # independent lanes: vectorised across envs
+            r = refl[j, e]
+            fa = att[j, e] * f[j, e]
+            ba = att[j + 1, e] * b[j + 1, e]
+            f[j + 1, e] = (1.0 + r) * fa - r * ba
+            b[j, e] = r * fa + (1.0 - r) * ba
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
+    """Advance envs ``idx`` sample by sample together: :func:`larynx_env.kernel.advance` for each.
+
+    The glottis of each env (posture, rules, body-cover model, flow, noise) runs as in
+    the single-env kernel; the sub- and supraglottal travelling waves of the block live
+    in env-minor arrays ``[section, env]``, so each junction update (W4-W6) runs over
+    all envs of the block in vector registers. Every arithmetic expression is the
+    single-env one, evaluated in the same order, so each env's results are bit for bit
+    those of ``advance`` (all envs must have tracts with the same numbers of sections).
+    Arguments as :func:`advance_batch`; ``idx`` (int64[m]) selects the envs.
+    """
+    m = idx.shape[0]
+    n = pl.shape[1]
+    hold = act.shape[1] == 1
+    ns = int(sub[idx[0], L.TR_N])
+    nu = int(sup[idx[0], L.TR_N])
+    att_s, refl_s = _soa_params(sub, idx, ns)
+    att_u, refl_u = _soa_params(sup, idx, nu)
+    f_s = np.empty((ns, m))
+    b_s = np.empty((ns, m))
+    f_u = np.empty((nu, m))
+    b_u = np.empty((nu, m))
+    k_s = np.empty(m)                          # (W5a) coefficient of u, per env
+    k_u = np.empty(m)
+    g_s = np.empty(m)                          # R_glottis * a_1
+    g_u = np.empty(m)
+    lung = np.empty(m)                         # R_lung * a_N (W5b)
+    lip = np.empty(m)                          # A_N / (rho c) (W7)
+    g1, g2, g3 = np.empty(m), np.empty(m), np.empty(m)
+    l1, l2, l3 = np.empty(m), np.empty(m), np.empty(m)
+    phi1, phi2, po = np.empty(m), np.empty(m), np.empty(m)
+    ae, a_s = np.empty(m), np.empty(m)
+    u = np.zeros(m)
+    live = np.ones(m, dtype=np.bool_)
+    for e in range(m):
+        g = idx[e]
+        st, ps, pu = states[g], sub[g], sup[g]
+        for j in range(ns):
+            f_s[j, e] = st[L.F_SUB + j]
+            b_s[j, e] = st[L.B_SUB + j]
+        for j in range(nu):
+            f_u[j, e] = st[L.F_SUP + j]
+            b_u[j, e] = st[L.B_SUP + j]
+        k_s[e] = ps[L.TR_SIGN] * RHO * C_AIR / ps[L.TR_A1]
+        k_u[e] = pu[L.TR_SIGN] * RHO * C_AIR / pu[L.TR_A1]
+        g_s[e] = R_GLOTTIS * att_s[0, e]
+        g_u[e] = R_GLOTTIS * att_u[0, e]
+        lung[e] = R_LUNG * att_s[ns - 1, e]
+        lip[e] = pu[L.TR_AREA + nu - 1] / (RHO * C_AIR)
+        g1[e], g2[e], g3[e] = pu[L.TR_G1], pu[L.TR_G2], pu[L.TR_G3]
+        l1[e], l2[e], l3[e] = pu[L.TR_L1], pu[L.TR_L2], pu[L.TR_L3]
+        phi1[e], phi2[e], po[e] = st[L.PHI1], st[L.PHI2], st[L.PO]
+        ae[e], a_s[e] = pu[L.TR_A1], ps[L.TR_A1]
+        status[g] = -1
+    for s in range(n):
+        # glottis of every env (S2.1-S2.7)
+        for e in range(m):
+            if not live[e]:
+                continue
+            g = idx[e]
+            st = states[g]
+            k = int(st[L.N_SAMPLE]) + 1
+            st[L.N_SAMPLE] = k
+            a = act[g, 0] if hold else act[g, s]
+            if k % 5 == 0:
+                posture_step(st, tissue[g], a)
+                apply_rules(st, vf[g], a[4])
+            p_col = tbcm_step(st, b_s[0, e] + f_s[0, e], b_u[0, e] + f_u[0, e], ae[e])
+            am = membranous_area(st)
+            ag = am + st[L.A_PGO]
+            ug = glottal_flow(ag, b_s[0, e], b_u[0, e], ae[e], a_s[e], st[L.TG])
+            ue = ug
+            if use_noise[g]:
+                ue += aspiration_noise(st, ug, noise_w[g, s])
+            u[e] = ue
+            st[L.U_LAST] = ue
+            st[L.P_COL] = p_col
+            st[L.AM_LAST] = am
+            o = out[g]
+            if o.shape[0] > 0:
+                o[s, L.OUT_AG] = ag
+                o[s, L.OUT_AM] = am
+                o[s, L.OUT_APGO] = st[L.A_PGO]
+                o[s, L.OUT_U] = ue
+                o[s, L.OUT_UG] = ug
+                o[s, L.OUT_XU] = st[L.XU]
+                o[s, L.OUT_XL] = st[L.XL]
+                o[s, L.OUT_XB] = st[L.XB]
+                o[s, L.OUT_STRAIN] = st[L.STRAIN]
+                o[s, L.OUT_X02] = st[L.X02]
+                o[s, L.OUT_PCOL] = p_col
+                o[s, L.OUT_PL] = pl[g, s]
+        # both tracts of every env (S2.8: W5, W6), across envs
+        for e in range(m):
+            f_s[0, e] = k_s[e] * u[e] + g_s[e] * b_s[0, e]
+            f_u[0, e] = k_u[e] * u[e] + g_u[e] * b_u[0, e]
+        _half_step(f_s, b_s, att_s, refl_s, 1, ns)
+        _half_step(f_u, b_u, att_u, refl_u, 1, nu)
+        for e in range(m):
+            b_s[ns - 1, e] = pl[idx[e], s] + lung[e] * f_s[ns - 1, e]
+            b_u[nu - 1, e] = g2[e] * phi2[e] + g1[e] * phi1[e] + g3[e] * b_u[nu - 1, e]
+        _half_step(f_s, b_s, att_s, refl_s, 0, ns)
+        _half_step(f_u, b_u, att_u, refl_u, 0, nu)
+        for e in range(m):
+            po[e] = l2[e] * phi2[e] + l1[e] * phi1[e] + l3[e] * po[e]
+            phi2[e] = phi1[e]
+            phi1[e] = f_u[nu - 1, e]
+        for e in range(m):
+            if not live[e]:
+                continue
+            g = idx[e]
+            st = states[g]
+            o = out[g]
+            if o.shape[0] > 0:
+                o[s, L.OUT_PO] = po[e]
+                o[s, L.OUT_PSUB] = b_s[0, e] + f_s[0, e]
+                o[s, L.OUT_PSUP] = b_u[0, e] + f_u[0, e]
+                o[s, L.OUT_ULIPS] = lip[e] * (f_u[nu - 1, e] - b_u[nu - 1, e])
+            if not (abs(st[L.XU]) < 1.0 and abs(u[e]) < 1.0):
+                status[g] = s                  # stop this env here, as advance returns
+                live[e] = False
+                _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu)
+                u[e] = 0.0
+    for e in range(m):
+        if live[e]:
+            _store_waves(states[idx[e]], f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu):
+    for j in range(ns):
+        st[L.F_SUB + j] = f_s[j, e]
+        st[L.B_SUB + j] = b_s[j, e]
+    for j in range(nu):
+        st[L.F_SUP + j] = f_u[j, e]
+        st[L.B_SUP + j] = b_u[j, e]
+    st[L.PHI1], st[L.PHI2], st[L.PO] = phi1[e], phi2[e], po[e]
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
+    """:func:`advance_batch` with the active envs cut into blocks of ``block`` stepped by
+    :func:`advance_block` (blocks in parallel). Equal to ``advance_batch`` bit for bit."""
+    for b in range(states.shape[0]):
+        status[b] = -1
+    idx = np.flatnonzero(active)
+    nb = (idx.shape[0] + block - 1) // block
+    for ib in prange(nb):
+        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
+                      idx[ib * block:min(idx.shape[0], (ib + 1) * block)])
+
+
+def block_size(num_active: int, threads: int, max_block: int = 32) -> int:
+    """Envs per block of :func:`advance_blocks`: all threads busy, blocks of at most ``max_block``."""
+    per_thread = math.ceil(num_active / max(1, threads))
+    if per_thread <= 0:
+        return 1
+    return max(1, min(max_block, math.ceil(per_thread / math.ceil(per_thread / max_block))))
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
