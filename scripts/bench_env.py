@@ -13,7 +13,7 @@ Modes (random actions, 10 ms control period, observation features included):
 * ``native-1t`` ``larynx_env.vector.LarynxVectorEnv``, numba kernel on 1 thread
 * ``native-2t`` the same on 2 threads
 
-Also the single env's reset time after the first (the cached warm-up). Prints a table
+Each number is the best of 3 runs sharing ``--seconds``. Also the single env's reset time after the first (the cached warm-up). Prints a table
 with the ratio of each mode to ``single``; ``--json F`` writes
 ``{"rows": [{"mode", "num_envs", "steps_per_s", "ratio_to_single"}], "reset_ms": ...}``.
 """
@@ -35,18 +35,26 @@ if str(ROOT) not in sys.path:
 MODES = ("single", "sync", "subproc", "native-1t", "native-2t")
 
 
+REPEATS = 3
+
+
 def _timed(step, seconds: float, per_call: int) -> float:
-    """env-steps per second of repeated ``step()`` calls over about ``seconds``."""
+    """env-steps per second of repeated ``step()`` calls: the best of ``REPEATS`` runs of
+    about ``seconds / REPEATS`` each (the machine's other load only ever slows a run down)."""
     for _ in range(3):
         step()
-    n = 0
-    t0 = time.perf_counter()
-    while True:
-        step()
-        n += 1
-        dt = time.perf_counter() - t0
-        if dt >= seconds and n >= 5:
-            return n * per_call / dt
+    best = 0.0
+    for _ in range(REPEATS):
+        n = 0
+        t0 = time.perf_counter()
+        while True:
+            step()
+            n += 1
+            dt = time.perf_counter() - t0
+            if dt >= seconds / REPEATS and n >= 5:
+                best = max(best, n * per_call / dt)
+                break
+    return best
 
 
 def bench_single(env_id: str, seconds: float, rng) -> tuple[float, float]:
@@ -135,7 +143,7 @@ def main(argv=None) -> int:
     p.add_argument("--env", default="Larynx/PitchTarget-v0")
     p.add_argument("--num-envs", default="1,8,64,256", help="comma-separated numbers of envs")
     p.add_argument("--modes", default=",".join(MODES), help=f"comma-separated subset of {MODES}")
-    p.add_argument("--seconds", type=float, default=2.0, help="measuring time per configuration")
+    p.add_argument("--seconds", type=float, default=3.0, help="measuring time per configuration (3 runs)")
     p.add_argument("--json", help="write the numbers as JSON")
     args = p.parse_args(argv)
     try:

@@ -90,17 +90,20 @@ def _analysis(n: int, fs: float):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _peak(su, fc, bw, df):
-    """Largest magnitude of ``su`` within fc ± bw, refined by parabolic interpolation in log magnitude."""
+def _peak(spec, fc, bw, df):
+    """Largest magnitude of the spectrum ``spec`` within fc ± bw, refined by parabolic
+    interpolation in log magnitude (magnitudes are taken of the bins read only)."""
     lo = int(max(1.0, math.floor((fc - bw) / df)))
-    hi = int(min(su.shape[0] - 2.0, math.ceil((fc + bw) / df)))
+    hi = int(min(spec.shape[0] - 2.0, math.ceil((fc + bw) / df)))
     if hi < lo:
         return 0.0
     k = lo
+    mk = abs(spec[lo])
     for j in range(lo + 1, hi + 1):
-        if su[j] > su[k]:
-            k = j
-    a, b, c = su[k - 1], su[k], su[k + 1]
+        mj = abs(spec[j])
+        if mj > mk:
+            k, mk = j, mj
+    a, b, c = abs(spec[k - 1]), mk, abs(spec[k + 1])
     if a > 0.0 and b > 0.0 and c > 0.0:
         la, lb, lc = math.log(a), math.log(b), math.log(c)
         d = la - 2.0 * lb + lc
@@ -166,11 +169,8 @@ def window_features(sig, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_a
     h1h2 = 0.0
     if f0 > 0.0:
         spec_u = _centred_windowed(ug, w, nfft)
-        su = np.empty(spec_u.shape[0])
-        for k in range(su.shape[0]):
-            su[k] = abs(spec_u[k])
         bw = max(0.3 * f0, 2.0 * df)
-        h1, h2 = _peak(su, f0, bw, df), _peak(su, 2.0 * f0, bw, df)
+        h1, h2 = _peak(spec_u, f0, bw, df), _peak(spec_u, 2.0 * f0, bw, df)
         if h1 > 0.0 and h2 > 0.0:
             h1h2 = 20.0 * math.log10(h1 / h2)
     spec_p = _centred_windowed(po, w, nfft)

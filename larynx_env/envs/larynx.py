@@ -122,6 +122,14 @@ def _warmup(vowel: str, params, activation: tuple, ps: float, warmup: float, win
     return state, win
 
 
+@lru_cache(maxsize=64)
+def _warmup_features(vowel: str, params, activation: tuple, ps: float, warmup: float, window_n: int,
+                     x02_rest: float, distance: float):
+    """Phonation features of the :func:`_warmup` window (cached with it: every reset starts there)."""
+    _, win = _warmup(vowel, params, activation, ps, warmup, window_n, True)
+    return F.phonation_features(win, x02_rest, distance)
+
+
 class LarynxEnv(gym.Env):
     """Muscle-activation control of the triangular body-cover model (see module docstring).
 
@@ -258,7 +266,12 @@ class LarynxEnv(gym.Env):
             self.sim.reset(self._act)
             self._win[:] = 0.0
         self.last_output = self._win[-self.n_sub:].copy()
-        self._feats = self._compute_features()
+        physics = None
+        if self.cfg.start == "phonating" and self.task.phonation:
+            physics = _warmup_features(self.cfg.vowel, self.cfg.params, tuple(float(a) for a in self._act),
+                                       float(self._ps), float(self.cfg.warmup), self.window_n, self.x02_rest,
+                                       float(self.cfg.spl_distance))
+        self._feats = self._compute_features(physics)
         targets = self.task.current_targets(self.time)
         return self._observation(self._feats, targets), self._info(self._feats, targets)
 

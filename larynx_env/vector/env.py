@@ -17,7 +17,8 @@ from gymnasium.vector.utils import batch_space
 from .. import layout as L
 from ..envs import features as F
 from ..envs.larynx import LarynxEnv
-from ..simulator import SimulationError, divergence_error, posture_divergence_error
+from ..constants import FS, N_TR
+from ..simulator import SimulationError, divergence_error, onset_ramp, posture_divergence_error
 from .kernel import advance_batch, advance_blocks, block_size, posture_batch, set_threads
 
 
@@ -152,6 +153,14 @@ class LarynxVectorEnv(VectorEnv):
         self._feat_args = F.analysis_args(e0.window_n, e0.x02_rest, e0.cfg.spl_distance) if self.phonation else ()
         self._feat_cols = np.array(F.WINDOW_COLUMNS, dtype=np.int64)
         self._feat_out = np.zeros((B, len(F.PHONATION_NAMES)))
+        self._value_names = F.PHONATION_NAMES + tuple(f.name for f in F.ACTIVATION_FEATURES) + (
+            F.LUNG_FEATURE.name,)
+        self._target_names = tuple(f.name for f in e0.task.target_features)
+        if self.phonation and e0.observation_names != self._value_names + self._target_names:
+            raise AssertionError("observation layout differs from the batched assembly")
+        self._obs_low, self._obs_high = e0._pack.low, e0._pack.high     # the single env's clip bounds
+        self._cmd_act = np.zeros((B, 5))                  # commanded activations and lung pressure
+        self._cmd_ps = np.zeros(B)
         self._status = np.zeros(B, dtype=np.int64)
         self._active = np.zeros(B, dtype=np.bool_)
         self._obs = np.zeros((B,) + self.single_observation_space.shape, dtype=self.single_observation_space.dtype)
@@ -182,8 +191,10 @@ class LarynxVectorEnv(VectorEnv):
 
     def step(self, actions):
         """Step every env (see the class docstring for the autoreset behaviour)."""
-        env_infos, finals = self.step_envs(actions)
-        if finals:
+        env_infos, finals = self.step_envs(actions, merged=True)
+        if isinstance(env_infos, dict):
+            infos = env_infos                  # built from the batch arrays (no env ended)
+        elif finals:
             infos: dict = {}
             for i in range(self.num_envs):
                 if i in finals:
@@ -194,12 +205,13 @@ class LarynxVectorEnv(VectorEnv):
         return (self._obs.copy(), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
                 infos)
 
-    def step_envs(self, actions):
+    def step_envs(self, actions, merged: bool = False):
         """The batched step behind :meth:`step`, with per-env results.
 
         Fills the observation, reward, termination and truncation buffers and returns
-        ``(env_infos, finals)``: the list of per-env info dicts and, in SAME_STEP mode, a
-        dict env index -> (final observation, final info) of the envs that were reset.
+        ``(infos, finals)``: the list of per-env info dicts (with ``merged=True``, when no
+        env ended, the vector-info dict of :func:`merge_infos` instead) and, in SAME_STEP
+        mode, a dict env index -> (final observation, final info) of the envs that were reset.
         """
         actions = np.asarray(actions)
         expect = (self.num_envs,) + self.single_action_space.shape
@@ -210,24 +222,17 @@ class LarynxVectorEnv(VectorEnv):
         B = self.num_envs
         env_infos: list = [None] * B
         finals: dict = {}
-        clipped = [0] * B
-        t0 = [0.0] * B
         active = self._active
-        active[:] = False
-        for i, env in enumerate(self.envs):
-            if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
-                self._obs[i], env_infos[i] = env.reset()
+        active[:] = True
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset_envs.any():
+            for i in np.flatnonzero(self._autoreset_envs):
+                self._obs[i], env_infos[i] = self.envs[i].reset()
                 self._rewards[i] = 0.0
                 self._terminations[i] = False
                 self._truncations[i] = False
-                continue
-            rows, pl, clipped[i] = env._prepare_step(actions[i])
-            active[i] = True
-            t0[i] = env.sim.time
-            self._act[i] = rows
-            if self.phonation:
-                self._pl[i] = pl
-                self._w[i] = env.sim.rng.standard_normal(self._n) if env.sim.noise else 0.0
+                active[i] = False
+        t0 = self._states[:, L.N_SAMPLE] / FS              # simulator times, for error messages
+        clipped = self._prepare_all(actions, active)
 
         if self.phonation and self._blocks:
             advance_blocks(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
@@ -238,63 +243,199 @@ class LarynxVectorEnv(VectorEnv):
                           self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, active)
         else:
             posture_batch(self._states, self._tissue, self._act, self._out, self._status, active)
-        errors: list = [None] * B
-        ok = []
-        shift = False
         if (self.phonation and active.all() and (self._status < 0).all()
                 and np.isfinite(self._out).all()):
-            # common case: every env stepped and is finite; shift all windows at once
-            # (exactly LarynxEnv._apply_output for each env)
+            # common case: every env stepped and is finite: slide all windows at once
+            # (exactly LarynxEnv._apply_output for each env) and finish from the arrays
             for i, env in enumerate(self.envs):
                 env.last_output = self._out[i].T         # valid until the next step
-            ok = list(range(B))
-            shift = True
+            F.slide_and_features(self._wins, self._out, self._feat_cols, *self._feat_args, self._feat_out)
+            env_infos = self._finish_all(clipped, merged)
         else:
-            for i in np.flatnonzero(active):
-                env = self.envs[i]
-                if self._status[i] >= 0:
-                    errors[i] = (divergence_error(t0[i], int(self._status[i])) if self.phonation
-                                 else posture_divergence_error(env.sim.time))
-                    continue
-                if self.phonation:
-                    try:
-                        env._apply_output(self._out[i].T.copy(order="F"))
-                    except SimulationError as exc:
-                        errors[i] = exc
-                        continue
-                ok.append(i)
-        physics = {}
-        if ok:
-            e0 = self.envs[0]
-            if self.phonation and shift:
-                feats = self._shift_and_features()
-            elif self.phonation:
-                wins = self._wins[ok]
-                feats = F.phonation_features_batch(wins.transpose(0, 2, 1), e0.x02_rest, e0.cfg.spl_distance)
-            else:
-                feats = [F.posture_features(self.envs[i].sim.state, e0.x02_rest) for i in ok]
-            physics = dict(zip(ok, feats))
-        for i in np.flatnonzero(active):
-            env = self.envs[i]
-            (self._obs[i], self._rewards[i], self._terminations[i], self._truncations[i],
-             env_infos[i]) = env._finish_step(clipped[i], errors[i], physics.get(i))
-            if self.autoreset_mode == AutoresetMode.SAME_STEP and (self._terminations[i] or self._truncations[i]):
+            self._finish_each(active, clipped, t0, env_infos)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
+            for i in np.flatnonzero(self._terminations | self._truncations):
+                if isinstance(env_infos, dict):     # not reached: a merged info means no env ended
+                    raise AssertionError("merged infos with ended envs")
                 finals[i] = (self._obs[i].copy(), env_infos[i])
-                self._obs[i], env_infos[i] = env.reset()
+                self._obs[i], env_infos[i] = self.envs[i].reset()
         self._autoreset_envs = np.logical_or(self._terminations, self._truncations)
         return env_infos, finals
 
-    def _shift_and_features(self) -> list:
-        """Slide every window by this step's output and compute all features (one parallel call).
+    # ------------------------------------------------------------------ step parts
+    def _prepare_all(self, actions, active) -> np.ndarray:
+        """``LarynxEnv._prepare_step`` of every active env; fills the kernel inputs.
 
-        The features equal ``LarynxEnv._apply_output`` + ``phonation_features`` per env; only
-        the window rows the features read are slid (``features.WINDOW_COLUMNS``: the
-        sub-envs' windows hold stale values in the others, which nothing in a vector env
-        reads).
+        With held actions (the default) the parsing and command update run on the whole
+        batch at once, with the same element-wise operations as one env; ramps go env by
+        env. Returns the number of clipped action entries per env.
         """
-        F.slide_and_features(self._wins, self._out, self._feat_cols, *self._feat_args, self._feat_out)
-        names = F.PHONATION_NAMES
-        return [dict(zip(names, row)) for row in self._feat_out.tolist()]
+        B = self.num_envs
+        clipped = np.zeros(B, dtype=np.int64)
+        e0 = self.envs[0]
+        idx = np.flatnonzero(active)
+        if e0.cfg.interpolation != "hold" or not self.phonation:
+            for i in idx:
+                rows, pl, clipped[i] = self.envs[i]._prepare_step(actions[i])
+                self._act[i] = rows
+                self._cmd_act[i] = self.envs[i]._act
+                self._cmd_ps[i] = self.envs[i]._ps
+                if self.phonation:
+                    self._pl[i] = pl
+        else:
+            try:
+                a = np.asarray(actions[idx], dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"actions: expected numbers, got {actions!r}") from exc
+            bad = ~np.isfinite(a).all(axis=1)
+            if bad.any():
+                i = int(idx[np.argmax(bad)])
+                self.envs[i]._parse_action(actions[i])     # raises the single env's message
+            lo, hi = float(self.single_action_space.low[0]), float(self.single_action_space.high[0])
+            out_of = (a < lo) | (a > hi)
+            clipped[idx] = np.count_nonzero(out_of, axis=1)
+            if out_of.any():
+                a = np.clip(a, lo, hi)
+            cfg, task = e0.cfg, e0.task
+            if cfg.action_mode == "absolute":
+                new_act = a[:, :5].copy()
+                new_ps = (cfg.ps_min + a[:, 5] * (cfg.ps_max - cfg.ps_min) if task.controls_breathing
+                          else np.full(idx.size, float(task.lung_pressure())))
+            else:
+                old_act = np.array([self.envs[i]._act for i in idx], dtype=np.float64).reshape(idx.size, 5)
+                new_act = np.clip(old_act + cfg.max_delta * a[:, :5], 0.0, 1.0)
+                if task.controls_breathing:
+                    old_ps = np.array([self.envs[i]._ps for i in idx], dtype=np.float64)
+                    span = cfg.ps_max - cfg.ps_min
+                    new_ps = np.clip(old_ps + cfg.max_delta * span * a[:, 5], cfg.ps_min, cfg.ps_max)
+                else:
+                    new_ps = np.full(idx.size, float(task.lung_pressure()))
+            self._act[idx, 0] = new_act
+            self._pl[idx] = new_ps[:, None]
+            self._cmd_act[idx] = new_act
+            self._cmd_ps[idx] = new_ps
+            k0 = self._states[idx, L.N_SAMPLE] + 1
+            for j in np.flatnonzero(k0 < N_TR):                # lung-pressure onset ramp (first steps only)
+                self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
+            ps_list = new_ps.tolist()
+            n_clip = clipped[idx].tolist()
+            for j, i in enumerate(idx.tolist()):
+                env = self.envs[i]
+                env._act = new_act[j]
+                env._ps = ps_list[j]
+                env._clipped_total += n_clip[j]
+                if env.sim.noise:
+                    env.sim.rng.standard_normal(out=self._w[i])
+                else:
+                    self._w[i] = 0.0
+            return clipped
+        if self.phonation:
+            for i in idx.tolist():
+                env = self.envs[i]
+                if env.sim.noise:
+                    env.sim.rng.standard_normal(out=self._w[i])
+                else:
+                    self._w[i] = 0.0
+        return clipped
+
+    def _finish_each(self, active, clipped, t0, env_infos) -> None:
+        """Env-by-env finish (simulation errors, posture tasks, envs being reset)."""
+        errors: list = [None] * self.num_envs
+        ok = []
+        for i in np.flatnonzero(active):
+            env = self.envs[i]
+            if self._status[i] >= 0:
+                errors[i] = (divergence_error(float(t0[i]), int(self._status[i])) if self.phonation
+                             else posture_divergence_error(env.sim.time))
+                continue
+            if self.phonation:
+                try:
+                    env._apply_output(self._out[i].T.copy(order="F"))
+                except SimulationError as exc:
+                    errors[i] = exc
+                    continue
+            ok.append(i)
+        physics = {}
+        if ok:
+            e0 = self.envs[0]
+            if self.phonation:
+                feats = F.phonation_feature_array(self._wins[ok], e0.x02_rest, e0.cfg.spl_distance)
+                physics = {i: dict(zip(F.PHONATION_NAMES, row)) for i, row in zip(ok, feats.tolist())}
+            else:
+                physics = {i: F.posture_features(self.envs[i].sim.state, e0.x02_rest) for i in ok}
+        for i in np.flatnonzero(active):
+            (self._obs[i], self._rewards[i], self._terminations[i], self._truncations[i],
+             env_infos[i]) = self.envs[i]._finish_step(int(clipped[i]), errors[i], physics.get(i))
+
+    def _finish_all(self, clipped, merged: bool):
+        """``LarynxEnv._finish_step`` of every env from the batch arrays (all envs stepped fine).
+
+        The task logic (targets, reward terms, success) runs per env on the same dicts as
+        in one env; observations and infos are assembled for the whole batch.
+        """
+        B = self.num_envs
+        e0 = self.envs[0]
+        values = np.concatenate((self._feat_out, self._cmd_act, self._cmd_ps[:, None] * 1e-3), axis=1)
+        names = self._value_names
+        rows = values.tolist()
+        targets_l, terms_l, success, rewards, trunc = [], [], [], [], []
+        times = []
+        for env, row in zip(self.envs, rows):
+            env._t += 1
+            t = env._t * env.dt
+            times.append(t)
+            task = env.task
+            targets = task.current_targets(t)
+            feats = dict(zip(names, row))
+            env._feats = feats
+            terms = task.terms(feats, targets, env._act, env._ps)
+            rewards.append(float(task.reward(terms)))
+            success.append(bool(task.success(feats, targets)))
+            trunc.append(env._t >= env.max_steps)
+            targets_l.append(targets)
+            terms_l.append(terms)
+        self._rewards[:] = rewards
+        self._truncations[:] = trunc
+        success = np.array(success, dtype=np.bool_)
+        times = np.array(times, dtype=np.float64)
+        self._terminations[:] = False
+        tnames = self._target_names
+        tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
+        obs = np.concatenate((values, tv), axis=1)
+        obs[~np.isfinite(obs)] = 0.0
+        self._obs[:] = np.minimum(np.maximum(obs, self._obs_low), self._obs_high)
+        totals = np.array([env._clipped_total for env in self.envs], dtype=np.int64)
+        if merged and not self._truncations.any():
+            ones = np.ones(B, dtype=np.bool_)
+            info: dict = {}
+            for j, k in enumerate(names):
+                info[k] = values[:, j].copy()
+                info[f"_{k}"] = ones.copy()
+            for j, k in enumerate(tnames):
+                info[k] = tv[:, j].copy()
+                info[f"_{k}"] = ones.copy()
+            info["time"] = times
+            info["_time"] = ones.copy()
+            info["reward_terms"] = merge_infos(terms_l)
+            info["_reward_terms"] = ones.copy()
+            info["action_clipped"] = clipped.copy()
+            info["_action_clipped"] = ones.copy()
+            info["action_clipped_total"] = totals
+            info["_action_clipped_total"] = ones.copy()
+            info["success"] = success
+            info["_success"] = ones
+            return info
+        infos = []
+        for i in range(B):
+            info = dict(zip(names, rows[i]))
+            info.update(zip(tnames, tv[i].tolist()))
+            info["time"] = float(times[i])
+            info["reward_terms"] = dict(terms_l[i])
+            info["action_clipped"] = int(clipped[i])
+            info["action_clipped_total"] = int(totals[i])
+            info["success"] = bool(success[i])
+            infos.append(info)
+        return infos
 
     def close_extras(self, **kwargs):
         self.envs = []

@@ -224,7 +224,7 @@ def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                       idx[ib * block:min(idx.shape[0], (ib + 1) * block)])
 
 
-def block_size(num_active: int, threads: int, max_block: int = 32) -> int:
+def block_size(num_active: int, threads: int, max_block: int = 64) -> int:
     """Envs per block of :func:`advance_blocks`: all threads busy, blocks of at most ``max_block``."""
     per_thread = math.ceil(num_active / max(1, threads))
     if per_thread <= 0:

@@ -28,8 +28,10 @@ def loudness_terms(spl: float, target: float, tol_db: float, margin_db: float, c
 
 def effort(action: np.ndarray) -> float:
     """Mean squared activation of the five muscles, in [0, 1]."""
-    a = np.asarray(action[:5], dtype=float)
-    return float(np.mean(a * a))
+    s = 0.0
+    for x in np.asarray(action[:5], dtype=float).tolist():   # in order, as np.mean sums 5 values
+        s += x * x
+    return s / 5.0
 
 
 def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
