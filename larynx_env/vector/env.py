@@ -243,8 +243,8 @@ class LarynxVectorEnv(VectorEnv):
                           self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, active)
         else:
             posture_batch(self._states, self._tissue, self._act, self._out, self._status, active)
-        if (self.phonation and active.all() and (self._status < 0).all()
-                and np.isfinite(self._out).all()):
+        if (self.phonation and active.all() and (self._status == -1).all()
+                and (self._blocks or np.isfinite(self._out).all())):   # the block kernel checks finiteness
             # common case: every env stepped and is finite: slide all windows at once
             # (exactly LarynxEnv._apply_output for each env) and finish from the arrays
             for i, env in enumerate(self.envs):
@@ -344,7 +344,7 @@ class LarynxVectorEnv(VectorEnv):
         ok = []
         for i in np.flatnonzero(active):
             env = self.envs[i]
-            if self._status[i] >= 0:
+            if self._status[i] >= 0:                    # (NONFINITE: _apply_output raises below)
                 errors[i] = (divergence_error(float(t0[i]), int(self._status[i])) if self.phonation
                              else posture_divergence_error(env.sim.time))
                 continue

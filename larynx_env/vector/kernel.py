@@ -211,17 +211,26 @@ def _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu):
     st[L.PHI1], st[L.PHI2], st[L.PO] = phi1[e], phi2[e], po[e]
 
 
+#: status of an env of :func:`advance_blocks` whose state stayed bounded but whose
+#: recorded outputs are not all finite (what ``LarynxEnv`` reports as non-finite output)
+NONFINITE = -2
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
     """:func:`advance_batch` with the active envs cut into blocks of ``block`` stepped by
-    :func:`advance_block` (blocks in parallel). Equal to ``advance_batch`` bit for bit."""
+    :func:`advance_block` (blocks in parallel). Equal to ``advance_batch`` bit for bit,
+    except that an env whose outputs are not all finite gets status :data:`NONFINITE`."""
     for b in range(states.shape[0]):
         status[b] = -1
     idx = np.flatnonzero(active)
     nb = (idx.shape[0] + block - 1) // block
     for ib in prange(nb):
-        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
-                      idx[ib * block:min(idx.shape[0], (ib + 1) * block)])
+        sel = idx[ib * block:min(idx.shape[0], (ib + 1) * block)]
+        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, sel)
+        for g in sel:                          # finite outputs, or status NONFINITE
+            if status[g] == -1 and not np.isfinite(out[g]).all():
+                status[g] = NONFINITE
 
 
 def block_size(num_active: int, threads: int, max_block: int = 64) -> int:
