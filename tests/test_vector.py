@@ -60,6 +60,79 @@ def test_equals_separate_envs_with_autoreset(env_id):
     assert dones >= 3 * 3          # every env ended (and was reset) at least three times
 
 
+@pytest.mark.parametrize("env_id", ["Larynx/LoudnessTarget-v0", "Larynx/PitchLoudness-v0",
+                                    "Larynx/VoicingGesture-v0"])
+def test_equals_separate_envs_other_tasks(env_id):
+    """The batched finish (task terms on per-env dicts, arrays for obs/infos) for every task."""
+    dones = run_both(env_id, 3, 45, episode_length=0.2)
+    assert dones >= 3 * 2
+
+
+def test_nonfinite_output_terminates_like_separate_env():
+    """Outputs that are not finite while the fold state stays bounded (here the lip
+    radiation memory) end that env with the single env's error, in both kernels' paths."""
+    env_id = "Larynx/PitchTarget-v0"
+    venv = LarynxVectorEnv(env_id, 3)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(3)])
+    same(venv.reset(seed=4), sync.reset(seed=4))
+    venv.envs[2].sim.state[L.PO] = np.inf
+    sync.envs[2].unwrapped.sim.state[L.PO] = np.inf
+    a = np.full((3, 5), 0.4, np.float32)
+    s1, s2 = venv.step(a), sync.step(a)
+    same(s1, s2)
+    assert s1[2].tolist() == [False, False, True]
+    assert "non-finite" in s1[4]["simulation_error"][2]
+    for _ in range(3):                                  # autoreset, then on as before
+        same(venv.step(a), sync.step(a))
+
+
+def test_block_kernel_equals_per_env_kernel():
+    """advance_blocks (tract waves across envs) equals advance (one env) bit for bit: any
+    block size, held and per-sample activations, noise on/off, inactive and diverging envs,
+    the arytenoid-collision regime."""
+    from larynx_env.vector.kernel import NONFINITE, advance_batch, advance_blocks
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 7)
+    venv.reset(seed=2)
+    rng = np.random.default_rng(1)
+    for _ in range(15):
+        a = rng.uniform(0, 1, (7, 5)).astype(np.float32)
+        a[0] = (1.0, 1.0, 0.0, 0.3, 0.3)                  # strong adduction: env 0 collides (x02 <= 0)
+        venv.step(a)
+    B, n = 7, venv._n
+    s0 = venv._states.copy()
+    assert s0[0, L.X02] <= 0.0
+    s0[5, L.XU] = np.nan                                  # diverges at its first sample
+    s0[6, L.PO] = np.inf                                  # bounded state, non-finite output
+    pl = np.full((B, n), 1200.0)
+    w = rng.standard_normal((B, n))
+    use = np.array([1, 0, 1, 1, 0, 1, 1], dtype=np.bool_)
+    active = np.array([1, 1, 1, 0, 1, 1, 1], dtype=np.bool_)
+    held = rng.uniform(0, 1, (B, 1, 5))
+    held[0, 0, :3] = (1.0, 1.0, 0.0)
+    ramp = held + np.linspace(0, 0.2, n)[None, :, None]
+    for act in (held, ramp):
+        results = []
+        for blocks in (None, 1, 3, 64):
+            st, out, status = s0.copy(), np.zeros((B, L.N_OUT, n)), np.zeros(B, dtype=np.int64)
+            args = (st, venv._tissue, venv._vf, venv._sub, venv._sup, act, pl, w, use, out.transpose(0, 2, 1),
+                    status, active)
+            if blocks is None:
+                advance_batch(*args)
+            else:
+                advance_blocks(*args, blocks)
+            results.append((st, out, status))
+        ref = results[0]
+        assert ref[2][5] == 0 and ref[2][6] == -1 and ref[2][3] == -1
+        assert np.array_equal(ref[0][3], s0[3])           # inactive env untouched
+        for st, out, status in results[1:]:
+            assert np.array_equal(st, ref[0], equal_nan=True)
+            assert np.array_equal(out, ref[1], equal_nan=True)
+            assert status[6] == NONFINITE
+            status[6] = -1
+            assert np.array_equal(status, ref[2])
+        assert results[0][0][0, L.X02] <= 0.0              # still colliding
+
+
 def test_equals_separate_envs_same_step_mode():
     dones = run_both("Larynx/PitchLoudness-v0", 3, 70, mode=AutoresetMode.SAME_STEP, episode_length=0.3)
     assert dones >= 6

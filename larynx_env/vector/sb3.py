@@ -45,7 +45,7 @@ class LarynxVecEnv(VecEnv):
 
     def _to_env(self, actions):
         a = np.asarray(actions)
-        return np.stack([self._backward(x) for x in a]) if self.rescale else a
+        return self._backward(a) if self.rescale else a       # element-wise: the same per row
 
     def reset(self):
         opts = self._options[0] if self._options and self._options[0] else None
