@@ -56,21 +56,75 @@ def _quartic_gate(s, smax):
     return d**4 if d > 0.0 else 0.0
 
 
+#: largest step of the collision iteration carried by the Taylor recurrence (larger: direct)
+COL_TAYLOR_MAX = 3e-3
+
+
+@njit(cache=True, error_model="numpy")
+def _rotate(s, c, d):
+    """sin and cos of an angle advanced by a small ``d``, from its sin ``s`` and cos ``c``
+    (angle addition with Taylor series of sin d, cos d; truncation < 1e-20 for |d| < 3e-3)."""
+    d2 = d * d
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0))
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+    return s * cd + c * sd, c * cd - s * sd
+
+
 @njit(cache=True, error_model="numpy")
 def collision_angle(theta, xi):
-    """Collision angle theta_c by the reference's fixed gradient iteration (P12, D26)."""
+    """Collision angle theta_c by the reference's fixed gradient iteration (P12, D26).
+
+    Up to 101 gradient steps; they do not converge in practice, so all of them run
+    whenever the arytenoids collide. Each step moves the angle by a small ``d`` (below
+    1e-3 rad in practice), so sin and cos of the iterate are carried by :func:`_rotate`
+    rather than evaluated anew (a step of ``COL_TAYLOR_MAX`` or more is evaluated
+    directly); this agrees with direct evaluation to ~1e-15 rad. The same arithmetic
+    runs lane by lane in :func:`collision_angles`.
+    """
     th = theta
+    c = np.cos(th)
+    s = np.sin(th)
     j = 0
     while True:
-        c = np.cos(th)
-        s = np.sin(th)
         x = X_CAJ - _DX0 * c + Y_CAJ * s + xi            # vp_x(th, xi), (P1)
         if (0.0 < x < COL_EPS) or j > COL_MAXITER:
             break
-        g = 2.0 * (x - COL_EPS) * (_DX0 * s + Y_CAJ * c)
-        th = th - COL_MU * g
+        d = -COL_MU * (2.0 * (x - COL_EPS) * (_DX0 * s + Y_CAJ * c))
+        th = th + d
+        if abs(d) < COL_TAYLOR_MAX:
+            s, c = _rotate(s, c, d)
+        else:
+            c = np.cos(th)
+            s = np.sin(th)
         j += 1
     return th
+
+
+@njit(cache=True, error_model="numpy")
+def collision_angles(theta, xi, out):
+    """:func:`collision_angle` of many (theta, xi) pairs at once, bit for bit.
+
+    The iterations of all pairs advance together, so their dependency chains
+    interleave (and vectorise); a pair that stops keeps its value (its step is 0).
+    A pair that ever needs a large step is redone by :func:`collision_angle`.
+    """
+    m = theta.shape[0]
+    th = theta.copy()
+    c = np.cos(th)
+    s = np.sin(th)
+    go = np.ones(m, dtype=np.bool_)
+    big = np.zeros(m, dtype=np.bool_)
+    for j in range(COL_MAXITER + 2):
+        for e in range(m):
+            x = X_CAJ - _DX0 * c[e] + Y_CAJ * s[e] + xi[e]
+            step = go[e] and not (0.0 < x < COL_EPS) and j <= COL_MAXITER
+            d = -COL_MU * (2.0 * (x - COL_EPS) * (_DX0 * s[e] + Y_CAJ * c[e])) if step else 0.0
+            big[e] = big[e] or abs(d) >= COL_TAYLOR_MAX
+            th[e] = th[e] + d
+            s[e], c[e] = _rotate(s[e], c[e], d)          # d = 0 leaves s, c exactly
+            go[e] = step
+    for e in range(m):
+        out[e] = collision_angle(theta[e], xi[e]) if big[e] else th[e]
 
 
 @njit(cache=True, error_model="numpy")
@@ -85,13 +139,31 @@ def posture_step(state, tissue, act):
         Tissue parameters (:func:`larynx_env.tissue.tissue_parameters`).
     act : float64[5]
         Activations LCA, IA, PCA, CT, TA in [0, 1].
-    """
-    xi, dxi = state[L.XI], state[L.DXI]
-    psi, dpsi = state[L.PSI], state[L.DPSI]
-    th, dth = state[L.THETA], state[L.DTHETA]
-    et, det = state[L.EPS_T], state[L.DEPS_T]
-    er, der = state[L.EPS_R], state[L.DEPS_R]
 
+    The step is :func:`posture_forces`, the collision angle when the vocal processes
+    collide (x02 <= 0, P12) and :func:`posture_joints`.
+    """
+    fx, fy, tq, f_ct, f_vf = posture_forces(state, tissue, act)
+    th = state[L.THETA]
+    collide = vp_x(th, state[L.XI]) <= 0.0
+    th_c = collision_angle(th, state[L.XI]) if collide else th
+    posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c)
+
+
+@njit(cache=True, error_model="numpy")
+def posture_forces(state, tissue, act):
+    """First part of a posture step: Kelvin tissue stresses (updated in state) and the
+    resulting forces (K8-K12).
+
+    Returns
+    -------
+    (fx, fy, tq, f_ct, f_vf) : CAJ force components (N), CAJ torque (N m), CT force and
+    vocal-fold (TA + ligament + mucosa) force (N).
+    """
+    th = state[L.THETA]
+    psi = state[L.PSI]
+    et = state[L.EPS_T]
+    er = state[L.EPS_R]
     # 1. strains from the state at the start of the step (K10-K12)
     eps = et + er + adductory_strain(th, psi)
     eps_ct = -L_P / tissue[_CT, L0] * (et / COS_PHI + R_CT / R_TA * er)     # (K11)
@@ -123,20 +195,31 @@ def posture_step(state, tissue, act):
             f_ct = f
         elif i >= _TA:
             f_vf += f
+    return fx, fy, tq, f_ct, f_vf
+
+
+@njit(cache=True, error_model="numpy")
+def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
+    """Second part of a posture step: CAJ (with the collision torque when ``collide``,
+    at collision angle ``th_c``) and CTJ dynamics, derived outputs (P7-P15, P18)."""
+    xi, dxi = state[L.XI], state[L.DXI]
+    psi, dpsi = state[L.PSI], state[L.DPSI]
+    th, dth = state[L.THETA], state[L.DTHETA]
+    et, det = state[L.EPS_T], state[L.DEPS_T]
+    er, der = state[L.EPS_R], state[L.DEPS_R]
 
     # 3. CAJ (P7-P9, P12-P14)
     kx = KX0 * (1.0 + KXY_QUAD * xi * xi + KXY_QUART * _quartic_gate(xi, KXY_SMAX))
     ky = KY0 * (1.0 + KXY_QUAD * psi * psi + KXY_QUART * _quartic_gate(psi, KXY_SMAX))
     kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
-    x02 = vp_x(th, xi)
     fxc = 0.0
     fyc = 0.0
     tqc = 0.0
     t_theta = T_THETA0
-    th_c = th
-    if x02 <= 0.0:
+    if not collide:
+        th_c = th
+    else:
         t_theta = 10.0 * T_THETA0
-        th_c = collision_angle(th, xi)
         kc = COL_KFACTOR * kap / R_CAJ
         d = th - th_c
         tp = -kc * (d + COL_CUBIC * d * d * d)                                   # (P13)

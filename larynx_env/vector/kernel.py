@@ -11,7 +11,7 @@ from .. import layout as L
 from ..constants import C_AIR, R_GLOTTIS, R_LUNG, RHO
 from ..flow import aspiration_noise, glottal_flow
 from ..kernel import advance
-from ..posture_model import posture_advance, posture_step
+from ..posture_model import collision_angles, posture_advance, posture_forces, posture_joints, vp_x
 from ..rules import apply_rules
 from ..tbcm import membranous_area, tbcm_step
 
@@ -126,18 +126,47 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
         phi1[e], phi2[e], po[e] = st[L.PHI1], st[L.PHI2], st[L.PO]
         ae[e], a_s[e] = pu[L.TR_A1], ps[L.TR_A1]
         status[g] = -1
+    pf = np.zeros((m, 5))                      # posture forces of this sample's posture steps
+    posture = np.zeros(m, dtype=np.bool_)
+    col = np.zeros(m, dtype=np.int64)          # envs whose vocal processes collide ...
+    col_th, col_xi, col_out = np.empty(m), np.empty(m), np.empty(m)
+    th_c = np.empty(m)
     for s in range(n):
-        # glottis of every env (S2.1-S2.7)
+        # posture steps (S2.2): forces of every env, then the collision angles of the
+        # colliding ones together (their iterations interleave), then the joints
+        ncol = 0
         for e in range(m):
+            posture[e] = False
             if not live[e]:
                 continue
             g = idx[e]
             st = states[g]
             k = int(st[L.N_SAMPLE]) + 1
             st[L.N_SAMPLE] = k
-            a = act[g, 0] if hold else act[g, s]
             if k % 5 == 0:
-                posture_step(st, tissue[g], a)
+                a = act[g, 0] if hold else act[g, s]
+                posture[e] = True
+                pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4] = posture_forces(st, tissue[g], a)
+                th_c[e] = st[L.THETA]
+                if vp_x(st[L.THETA], st[L.XI]) <= 0.0:
+                    col[ncol] = e
+                    col_th[ncol] = st[L.THETA]
+                    col_xi[ncol] = st[L.XI]
+                    ncol += 1
+        if ncol > 0:
+            collision_angles(col_th[:ncol], col_xi[:ncol], col_out[:ncol])
+            for q in range(ncol):
+                th_c[col[q]] = col_out[q]
+        # glottis of every env (S2.2-S2.7)
+        for e in range(m):
+            if not live[e]:
+                continue
+            g = idx[e]
+            st = states[g]
+            if posture[e]:
+                a = act[g, 0] if hold else act[g, s]
+                posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4],
+                               vp_x(st[L.THETA], st[L.XI]) <= 0.0, th_c[e])
                 apply_rules(st, vf[g], a[4])
             p_col = tbcm_step(st, b_s[0, e] + f_s[0, e], b_u[0, e] + f_u[0, e], ae[e])
             am = membranous_area(st)
