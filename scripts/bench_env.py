@@ -13,7 +13,9 @@ Modes (random actions, 10 ms control period, observation features included):
 * ``native-1t`` ``larynx_env.vector.LarynxVectorEnv``, numba kernel on 1 thread
 * ``native-2t`` the same on 2 threads
 
-Each number is the best of 3 runs sharing ``--seconds``. Also the single env's reset time after the first (the cached warm-up). Prints a table
+Each configuration is measured in 3 rounds in which the single env and every mode run
+for ``--seconds / 3`` in turn; a mode's number is its best run, the single env's its best
+run over all rounds (a noisy machine slows all modes alike). Also the single env's reset time after the first (the cached warm-up). Prints a table
 with the ratio of each mode to ``single``; ``--json F`` writes
 ``{"rows": [{"mode", "num_envs", "steps_per_s", "ratio_to_single"}], "reset_ms": ...}``.
 """
@@ -38,52 +40,55 @@ MODES = ("single", "sync", "subproc", "native-1t", "native-2t")
 REPEATS = 3
 
 
-def _timed(step, seconds: float, per_call: int) -> float:
-    """env-steps per second of repeated ``step()`` calls: the best of ``REPEATS`` runs of
-    about ``seconds / REPEATS`` each (the machine's other load only ever slows a run down)."""
-    for _ in range(3):
-        step()
-    best = 0.0
-    for _ in range(REPEATS):
-        n = 0
-        t0 = time.perf_counter()
-        while True:
-            step()
-            n += 1
-            dt = time.perf_counter() - t0
-            if dt >= seconds / REPEATS and n >= 5:
-                best = max(best, n * per_call / dt)
-                break
-    return best
-
-
-def bench_single(env_id: str, seconds: float, rng) -> tuple[float, float]:
-    import gymnasium as gym
-    env = gym.make(env_id)
-    env.reset(seed=0)
-    shape = env.action_space.shape
-
-    def step():
-        _, _, term, trunc, _ = env.step(rng.uniform(0, 1, shape).astype(np.float32))
-        if term or trunc:
-            env.reset()
-    sps = _timed(step, seconds, 1)
+def _rate(step, seconds: float, per_call: int) -> float:
+    """env-steps per second of repeated ``step()`` calls over about ``seconds``."""
+    n = 0
     t0 = time.perf_counter()
-    for k in range(20):
-        env.reset(seed=k)
-    reset_ms = (time.perf_counter() - t0) / 20 * 1e3
-    env.close()
-    return sps, reset_ms
+    while True:
+        step()
+        n += 1
+        dt = time.perf_counter() - t0
+        if dt >= seconds and n >= 5:
+            return n * per_call / dt
 
 
-def bench_sync(env_id: str, n: int, seconds: float, rng) -> float:
-    import gymnasium as gym
-    venv = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n)])
-    venv.reset(seed=0)
-    shape = venv.action_space.shape
-    sps = _timed(lambda: venv.step(rng.uniform(0, 1, shape).astype(np.float32)), seconds, n)
-    venv.close()
-    return sps
+class Single:
+    """One env (``gym.make``) stepped in a Python loop."""
+
+    def __init__(self, env_id: str, rng):
+        import gymnasium as gym
+        self.env = gym.make(env_id)
+        self.env.reset(seed=0)
+        self.rng = rng
+        self.per_call = 1
+
+    def step(self):
+        _, _, term, trunc, _ = self.env.step(self.rng.uniform(0, 1, self.env.action_space.shape).astype(np.float32))
+        if term or trunc:
+            self.env.reset()
+
+    def reset_ms(self) -> float:
+        t0 = time.perf_counter()
+        for k in range(20):
+            self.env.reset(seed=k)
+        return (time.perf_counter() - t0) / 20 * 1e3
+
+    def close(self):
+        self.env.close()
+
+
+class Sync:
+    def __init__(self, env_id: str, n: int, rng):
+        import gymnasium as gym
+        self.venv = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n)])
+        self.venv.reset(seed=0)
+        self.rng, self.per_call = rng, n
+
+    def step(self):
+        self.venv.step(self.rng.uniform(0, 1, self.venv.action_space.shape).astype(np.float32))
+
+    def close(self):
+        self.venv.close()
 
 
 def _worker(conn, env_id: str, n: int, seed: int):
@@ -100,42 +105,71 @@ def _worker(conn, env_id: str, n: int, seed: int):
     venv.close()
 
 
-def bench_subproc(env_id: str, n: int, seconds: float, rng, workers: int = 2) -> float:
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    w = min(workers, n)
-    sizes = [len(a) for a in np.array_split(np.arange(n), w)]
-    pipes, procs = [], []
-    for k, m in enumerate(sizes):
-        a, b = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(b, env_id, m, 1000 * k), daemon=True)
-        p.start()
-        pipes.append(a)
-        procs.append(p)
-    shape = pipes[0].recv()
-    for c in pipes[1:]:
-        c.recv()
+class Subproc:
+    """``workers`` processes, each stepping its share of the envs (a SyncVectorEnv) and
+    sending observations, rewards, flags and infos back through a pipe."""
 
-    def step():
-        for c, m in zip(pipes, sizes):
-            c.send(rng.uniform(0, 1, (m,) + tuple(shape)).astype(np.float32))
-        for c in pipes:
+    def __init__(self, env_id: str, n: int, rng, workers: int = 2):
+        ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        self.sizes = [len(a) for a in np.array_split(np.arange(n), min(workers, n))]
+        self.pipes, self.procs = [], []
+        for k, m in enumerate(self.sizes):
+            a, b = ctx.Pipe()
+            p = ctx.Process(target=_worker, args=(b, env_id, m, 1000 * k), daemon=True)
+            p.start()
+            self.pipes.append(a)
+            self.procs.append(p)
+        self.shape = tuple(self.pipes[0].recv())
+        for c in self.pipes[1:]:
             c.recv()
-    sps = _timed(step, seconds, n)
-    for c in pipes:
-        c.send(None)
-    for p in procs:
-        p.join(timeout=10)
-    return sps
+        self.rng, self.per_call = rng, n
+
+    def step(self):
+        for c, m in zip(self.pipes, self.sizes):
+            c.send(self.rng.uniform(0, 1, (m,) + self.shape).astype(np.float32))
+        for c in self.pipes:
+            c.recv()
+
+    def close(self):
+        for c in self.pipes:
+            c.send(None)
+        for p in self.procs:
+            p.join(timeout=10)
 
 
-def bench_native(env_id: str, n: int, threads: int, seconds: float, rng) -> float:
-    from larynx_env.vector import LarynxVectorEnv
-    venv = LarynxVectorEnv(env_id, n, threads=threads)
-    venv.reset(seed=0)
-    shape = venv.action_space.shape
-    sps = _timed(lambda: venv.step(rng.uniform(0, 1, shape).astype(np.float32)), seconds, n)
-    venv.close()
-    return sps
+class Native:
+    def __init__(self, env_id: str, n: int, threads: int, rng):
+        from larynx_env.vector import LarynxVectorEnv, set_threads
+        self.threads, self.set_threads = threads, set_threads
+        self.venv = LarynxVectorEnv(env_id, n, threads=threads)
+        self.venv.reset(seed=0)
+        self.rng, self.per_call = rng, n
+
+    def step(self):
+        self.venv.step(self.rng.uniform(0, 1, self.venv.action_space.shape).astype(np.float32))
+
+    def activate(self):
+        self.set_threads(self.threads)         # numba's thread count is process-wide
+
+    def close(self):
+        self.venv.close()
+
+
+def measure(runners: dict, seconds: float, repeats: int = REPEATS) -> dict:
+    """Best env-steps/s of each runner over ``repeats`` rounds in which every runner runs
+    for ``seconds / repeats`` in turn (so a slow spell of the machine hits all alike)."""
+    best = {k: 0.0 for k in runners}
+    for r in runners.values():
+        if hasattr(r, "activate"):
+            r.activate()
+        for _ in range(3):
+            r.step()
+    for _ in range(repeats):
+        for k, r in runners.items():
+            if hasattr(r, "activate"):
+                r.activate()
+            best[k] = max(best[k], _rate(r.step, seconds / repeats, r.per_call))
+    return best
 
 
 def main(argv=None) -> int:
@@ -162,21 +196,35 @@ def main(argv=None) -> int:
         p.error(f"--env: unknown {args.env!r}; valid: {', '.join(ENV_IDS)}")
 
     rng = np.random.default_rng(0)
-    single, reset_ms = bench_single(args.env, args.seconds, rng)
+    single_runner = Single(args.env, rng)
+    single = 0.0
     rows = []
     for n in sizes:
+        runners = {"single": single_runner}
         for mode in modes:
-            if mode == "single":
-                sps = single
-            elif mode == "sync":
-                sps = bench_sync(args.env, n, args.seconds, rng)
+            if mode == "sync":
+                runners[mode] = Sync(args.env, n, rng)
             elif mode == "subproc":
-                sps = bench_subproc(args.env, n, args.seconds, rng)
-            else:
-                sps = bench_native(args.env, n, 1 if mode == "native-1t" else 2, args.seconds, rng)
-            rows.append({"mode": mode, "num_envs": n, "steps_per_s": round(sps, 1),
-                         "ratio_to_single": round(sps / single, 3)})
-            print(f"{mode:>10} {n:>5} envs: {sps:9.0f} steps/s  ({sps / single:5.2f} x single)", flush=True)
+                runners[mode] = Subproc(args.env, n, rng)
+            elif mode in ("native-1t", "native-2t"):
+                runners[mode] = Native(args.env, n, 1 if mode == "native-1t" else 2, rng)
+        best = measure(runners, args.seconds)
+        for k, r in runners.items():
+            if k != "single":
+                r.close()
+        single = max(single, best["single"])
+        for mode in modes:
+            if mode != "single":
+                rows.append({"mode": mode, "num_envs": n, "steps_per_s": round(best[mode], 1)})
+                print(f"{mode:>10} {n:>5} envs: {best[mode]:9.0f} steps/s", flush=True)
+    reset_ms = single_runner.reset_ms()
+    single_runner.close()
+    # the single env ran alongside every size: its best run is the reference
+    rows = [{"mode": "single", "num_envs": n, "steps_per_s": round(single, 1)} for n in sizes
+            if "single" in modes] + rows
+    for r in rows:
+        r["ratio_to_single"] = round(r["steps_per_s"] / single, 3)
+    rows.sort(key=lambda r: (r["num_envs"], modes.index(r["mode"])))
 
     print(f"\n{args.env}: env-steps per second (random actions, 10 ms steps)")
     print(f"single-env reset after the first: {reset_ms:.2f} ms")
