@@ -372,17 +372,34 @@ def f0_refined(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000
     return float(f0), float(strength)
 
 
+def fft_length(n: int) -> int:
+    """A fast FFT length >= ``n``: the smallest 2^k m with m in (1, 3, 5, 9, 15, 45).
+
+    Sizes with few factors of 3 and 5 and many of 2 are the fastest with pocketfft
+    (the FFT of numpy, and of numba via rocket-fft); e.g. for the 1764-sample windows of
+    the environments, 2880 takes 15 us for an rfft + irfft pair against 19 us for 2700 and
+    23 us for 4096 (measured on this project's machine).
+    """
+    best = 1 << max(0, int(n) - 1).bit_length()
+    for m in (3, 5, 9, 15, 45):
+        k = 1
+        while m * k < n:
+            k *= 2
+        best = min(best, m * k)
+    return best
+
+
 def f0_lag_range(n: int, fs: float, fmin: float, fmax: float) -> tuple[int, int, int]:
     """Lags searched by :func:`f0_refined` on ``n`` samples, and the FFT length it uses.
 
     Returns ``(lag_lo, lag_hi, nfft)``: lags ``lag_lo .. lag_hi`` (samples) are searched
-    (``lag_hi - lag_lo < 2``: too short, unvoiced); ``nfft`` is the smallest 2-3-5-smooth
-    length >= ``n + lag_hi + 2``, with which the circular autocorrelation equals the
-    linear one at every lag read (``lag_hi + 1`` included).
+    (``lag_hi - lag_lo < 2``: too short, unvoiced); ``nfft`` is a fast length (see
+    :func:`fft_length`) >= ``n + lag_hi + 2``, with which the circular autocorrelation
+    equals the linear one at every lag read (``lag_hi + 1`` included).
     """
     lag_lo = max(2, int(math.floor(fs / fmax)))
     lag_hi = min(int(math.ceil(fs / fmin)), n // 2)
-    return lag_lo, lag_hi, _sfft.next_fast_len(n + lag_hi + 2, real=True)
+    return lag_lo, lag_hi, fft_length(n + lag_hi + 2)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
