@@ -13,9 +13,10 @@ Modes (random actions, 10 ms control period, observation features included):
 * ``native-1t`` ``larynx_env.vector.LarynxVectorEnv``, numba kernel on 1 thread
 * ``native-2t`` the same on 2 threads
 
-Each configuration is measured in 3 rounds in which the single env and every mode run
-for ``--seconds / 3`` in turn; a mode's number is its best run, the single env's its best
-run over all rounds (a noisy machine slows all modes alike). Also the single env's reset time after the first (the cached warm-up). Prints a table
+Every mode runs in a process of its own (no mode's objects, garbage collections or
+threads slow another's). Each configuration is measured in 3 rounds in which the single
+env and every mode run for ``--seconds / 3`` in turn; a mode's number is its best run,
+the single env's its best run over all rounds (a noisy machine slows all modes alike). Also the single env's reset time after the first (the cached warm-up). Prints a table
 with the ratio of each mode to ``single``; ``--json F`` writes
 ``{"rows": [{"mode", "num_envs", "steps_per_s", "ratio_to_single"}], "reset_ms": ...}``.
 """
@@ -155,20 +156,80 @@ class Native:
         self.venv.close()
 
 
+def _make_runner(mode: str, env_id: str, n: int, seed: int):
+    import larynx_env.envs  # noqa: F401
+    rng = np.random.default_rng(seed)
+    if mode == "single":
+        return Single(env_id, rng)
+    if mode == "sync":
+        return Sync(env_id, n, rng)
+    if mode == "subproc":
+        return Subproc(env_id, n, rng)
+    return Native(env_id, n, 1 if mode == "native-1t" else 2, rng)
+
+
+def _serve(conn, mode: str, env_id: str, n: int, seed: int):
+    """A mode's own process: build its envs, then answer ("run", seconds) with steps/s."""
+    runner = _make_runner(mode, env_id, n, seed)
+    for _ in range(3):
+        runner.step()
+    conn.send("ready")
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:                       # the parent is gone
+            break
+        if msg[0] == "run":
+            if hasattr(runner, "activate"):
+                runner.activate()
+            conn.send(_rate(runner.step, msg[1], runner.per_call))
+        elif msg[0] == "reset_ms":
+            conn.send(runner.reset_ms())
+        else:
+            break
+    runner.close()
+    conn.send("closed")
+
+
+class ModeProcess:
+    """One mode in a process of its own (so that no mode's objects or threads slow another's)."""
+
+    def __init__(self, mode: str, env_id: str, n: int, seed: int = 0):
+        ctx = mp.get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        # not a daemon: the subproc mode starts worker processes of its own
+        self.proc = ctx.Process(target=_serve, args=(child, mode, env_id, n, seed))
+        self.proc.start()
+        child.close()                          # a failed child then ends recv() with EOFError
+        try:
+            ok = self.conn.recv() == "ready"
+        except EOFError:
+            ok = False
+        if not ok:
+            self.proc.join(timeout=30)
+            raise RuntimeError(f"{mode}: its benchmark process failed (traceback above)")
+
+    def run(self, seconds: float) -> float:
+        self.conn.send(("run", seconds))
+        return self.conn.recv()
+
+    def call(self, what: str):
+        self.conn.send((what,))
+        return self.conn.recv()
+
+    def close(self):
+        self.conn.send(("close",))
+        self.conn.recv()
+        self.proc.join(timeout=30)
+
+
 def measure(runners: dict, seconds: float, repeats: int = REPEATS) -> dict:
     """Best env-steps/s of each runner over ``repeats`` rounds in which every runner runs
     for ``seconds / repeats`` in turn (so a slow spell of the machine hits all alike)."""
     best = {k: 0.0 for k in runners}
-    for r in runners.values():
-        if hasattr(r, "activate"):
-            r.activate()
-        for _ in range(3):
-            r.step()
     for _ in range(repeats):
         for k, r in runners.items():
-            if hasattr(r, "activate"):
-                r.activate()
-            best[k] = max(best[k], _rate(r.step, seconds / repeats, r.per_call))
+            best[k] = max(best[k], r.run(seconds / repeats))
     return best
 
 
@@ -195,19 +256,14 @@ def main(argv=None) -> int:
     if args.env not in ENV_IDS:
         p.error(f"--env: unknown {args.env!r}; valid: {', '.join(ENV_IDS)}")
 
-    rng = np.random.default_rng(0)
-    single_runner = Single(args.env, rng)
+    single_runner = ModeProcess("single", args.env, 1)
     single = 0.0
     rows = []
     for n in sizes:
         runners = {"single": single_runner}
         for mode in modes:
-            if mode == "sync":
-                runners[mode] = Sync(args.env, n, rng)
-            elif mode == "subproc":
-                runners[mode] = Subproc(args.env, n, rng)
-            elif mode in ("native-1t", "native-2t"):
-                runners[mode] = Native(args.env, n, 1 if mode == "native-1t" else 2, rng)
+            if mode != "single":
+                runners[mode] = ModeProcess(mode, args.env, n)
         best = measure(runners, args.seconds)
         for k, r in runners.items():
             if k != "single":
@@ -217,7 +273,7 @@ def main(argv=None) -> int:
             if mode != "single":
                 rows.append({"mode": mode, "num_envs": n, "steps_per_s": round(best[mode], 1)})
                 print(f"{mode:>10} {n:>5} envs: {best[mode]:9.0f} steps/s", flush=True)
-    reset_ms = single_runner.reset_ms()
+    reset_ms = single_runner.call("reset_ms")
     single_runner.close()
     # the single env ran alongside every size: its best run is the reference
     rows = [{"mode": "single", "num_envs": n, "steps_per_s": round(single, 1)} for n in sizes

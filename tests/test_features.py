@@ -1,0 +1,111 @@
+"""Observation features: compiled window analysis against known signals and direct formulas."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from larynx_env import layout as L
+from larynx_env.constants import FS, RHO
+from larynx_env.envs import features as F
+from larynx_env.measures import f0_lag_range, f0_refined, fft_length
+
+W = 1764                                   # the default 40 ms window
+T = np.arange(W) / FS
+
+
+def window(ag=None, ug=None, po=None, ulips=None, pcol=None) -> np.ndarray:
+    """A (W, N_OUT) output window with the given signals (others 0; x02 = rest)."""
+    win = np.zeros((W, L.N_OUT))
+    for col, sig in ((L.OUT_AG, ag), (L.OUT_U, ug), (L.OUT_PO, po), (L.OUT_ULIPS, ulips),
+                     (L.OUT_PCOL, pcol)):
+        if sig is not None:
+            win[:, col] = sig
+    win[:, L.OUT_X02] = 1e-3
+    return win
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 100, 1000, 2648, 4097, 10_000])
+def test_fft_length_is_a_fast_length_at_least_n(n):
+    m = fft_length(n)
+    assert m >= n
+    k = m
+    while k % 2 == 0:
+        k //= 2
+    assert k in (1, 3, 5, 9, 15, 45)
+    assert m < 2 * n or n == 1               # never more than the next power of two
+
+
+def test_f0_autocorrelation_length_is_alias_free():
+    """The FFT length leaves the autocorrelation at every lag read equal to the linear one:
+    f0_refined agrees with a direct-correlation implementation of the same definition."""
+    lag_lo, lag_hi, nfft = f0_lag_range(W, FS, 50.0, 1000.0)
+    assert nfft >= W + lag_hi + 2
+    rng = np.random.default_rng(0)
+    for f0 in (61.0, 133.3, 217.0, 480.0):
+        x = np.sign(np.sin(2 * np.pi * f0 * T)) + 0.1 * rng.standard_normal(W)
+        xc = x - x.mean()
+        lags = np.arange(lag_lo - 1, lag_hi + 2)
+        num = np.array([np.dot(xc[:W - k], xc[k:]) for k in lags])
+        den = np.sqrt([np.dot(xc[:W - k], xc[:W - k]) * np.dot(xc[k:], xc[k:]) for k in lags])
+        r = num / den
+        mid = r[1:-1]
+        pk = (mid >= r[:-2]) & (mid > r[2:])
+        first = int(np.argmax(pk & (mid >= 0.9 * mid[pk].max()))) + 1
+        ym, y0, yp = r[first - 1], r[first], r[first + 1]
+        delta = float(np.clip(0.5 * (ym - yp) / (ym - 2 * y0 + yp), -0.5, 0.5))
+        f_direct = FS / (lags[first] + delta)
+        f_fft, strength = f0_refined(x, FS)
+        assert f_fft == pytest.approx(f_direct, rel=1e-9)
+        assert f_fft == pytest.approx(f0, rel=0.02)
+
+
+def test_window_features_of_known_signals():
+    f0 = 125.0
+    ag = 10e-6 * (1.0 + np.sin(2 * np.pi * f0 * T))                    # 0-20 mm²
+    a1, a2 = 300e-6, 120e-6                                            # m³/s
+    ug = 200e-6 + a1 * np.sin(2 * np.pi * f0 * T) + a2 * np.sin(2 * np.pi * 2 * f0 * T)
+    po = 2.0 * np.sin(2 * np.pi * 1000.0 * T) + 0.2 * np.sin(2 * np.pi * 6000.0 * T)
+    ulips = 1e-4 * np.sin(2 * np.pi * 500.0 * T)
+    pcol = np.where(T > 0.02, 3000.0, 0.0)
+    f = F.phonation_features(window(ag, ug, po, ulips, pcol), x02_rest=1e-3, distance=0.3)
+    assert f["f0"] == pytest.approx(f0, rel=1e-3)
+    assert f["voicing"] > 0.99
+    assert f["ag_max"] == pytest.approx(20.0, abs=0.01) and f["ag_min"] == pytest.approx(0.0, abs=0.01)
+    assert f["ag_mean"] == pytest.approx(10.0, abs=0.05)
+    assert f["dc_flow"] == pytest.approx(np.min(ug) * 1e6)
+    assert f["ac_flow"] == pytest.approx(np.ptp(ug) * 1e6)
+    assert f["mfdr"] == pytest.approx(np.max(-np.diff(ug)) * FS * 1e3)
+    assert f["h1h2"] == pytest.approx(20 * math.log10(a1 / a2), abs=0.1)
+    # L/H: a 1 kHz tone 20 dB above a 6 kHz one
+    assert f["lh_ratio"] == pytest.approx(20.0, abs=0.2)
+    p_far = RHO / (4 * math.pi * 0.3) * np.diff(ulips) * FS
+    assert f["spl"] == pytest.approx(20 * math.log10(np.sqrt(np.mean(p_far ** 2)) / F.P_REF), abs=1e-9)
+    assert f["contact_pressure"] == pytest.approx(3.0)
+    assert f["vp_distance"] == pytest.approx(100.0)
+
+
+def test_unvoiced_windows():
+    rng = np.random.default_rng(1)
+    # jitter below the A_g peak-to-peak gate: not voice, however periodic
+    ag = 5e-6 + 0.2e-6 * np.sin(2 * np.pi * 150.0 * T)
+    f = F.phonation_features(window(ag=ag, ug=rng.standard_normal(W) * 1e-6), 1e-3)
+    assert f["f0"] == 0.0 and f["voicing"] < F.VOICING_THRESHOLD and f["h1h2"] == 0.0
+    # silence: everything absent, nothing NaN
+    f = F.phonation_features(window(), 1e-3)
+    assert all(math.isfinite(v) for v in f.values())
+    assert f["f0"] == 0.0 and f["spl"] == 0.0 and f["lh_ratio"] == 0.0
+
+
+def test_batch_rows_equal_single_windows():
+    rng = np.random.default_rng(2)
+    wins = []
+    for k in range(5):
+        f0 = 90.0 + 40.0 * k
+        ag = 8e-6 * (1.0 + np.sin(2 * np.pi * f0 * T)) + 1e-7 * rng.standard_normal(W)
+        ug = 1e-4 * np.sin(2 * np.pi * f0 * T) ** 3
+        wins.append(window(ag, ug, rng.standard_normal(W), rng.standard_normal(W) * 1e-5))
+    batch = F.phonation_features_batch(np.stack(wins), 1e-3)
+    for w, row in zip(wins, batch):
+        assert row == F.phonation_features(w, 1e-3)
