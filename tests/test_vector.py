@@ -89,7 +89,7 @@ def test_nonfinite_output_terminates_like_separate_env():
 def test_block_kernel_equals_per_env_kernel():
     """advance_blocks (tract waves across envs) equals advance (one env) bit for bit: any
     block size, held and per-sample activations, noise on/off, inactive and diverging envs,
-    the arytenoid-collision regime."""
+    the arytenoid-collision regime, shared and per-env tract coefficients."""
     from larynx_env.vector.kernel import NONFINITE, advance_batch, advance_blocks
     venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 7)
     venv.reset(seed=2)
@@ -110,11 +110,13 @@ def test_block_kernel_equals_per_env_kernel():
     held = rng.uniform(0, 1, (B, 1, 5))
     held[0, 0, :3] = (1.0, 1.0, 0.0)
     ramp = held + np.linspace(0, 0.2, n)[None, :, None]
-    for act in (held, ramp):
+    sub2 = venv._sub.copy()
+    sub2[4, L.TR_ATT:L.TR_ATT + 5] *= 0.999                # one env's tract differs: per-env coefficients
+    for act, sub in ((held, venv._sub), (ramp, venv._sub), (held, sub2)):
         results = []
         for blocks in (None, 1, 3, 64):
             st, out, status = s0.copy(), np.zeros((B, L.N_OUT, n)), np.zeros(B, dtype=np.int64)
-            args = (st, venv._tissue, venv._vf, venv._sub, venv._sup, act, pl, w, use, out.transpose(0, 2, 1),
+            args = (st, venv._tissue, venv._vf, sub, venv._sup, act, pl, w, use, out.transpose(0, 2, 1),
                     status, active)
             if blocks is None:
                 advance_batch(*args)

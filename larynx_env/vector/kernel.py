@@ -72,6 +72,34 @@ def _half_step(f, b, att, refl, j0, n):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _half_step_shared(f, b, att, refl, j0, n):
+    """:func:`_half_step` for a block whose envs share one tract (``att``, ``refl`` 1-D):
+    the coefficients of a junction are loaded once for all envs (same arithmetic)."""
+    m = f.shape[1]
+    for j in range(j0, n - 1, 2):
+        r = refl[j]
+        a0 = att[j]
+        a1 = att[j + 1]
+        rp = 1.0 + r
+        rm = 1.0 - r
+        for e in range(m):
+            fa = a0 * f[j, e]
+            ba = a1 * b[j + 1, e]
+            f[j + 1, e] = rp * fa - r * ba
+            b[j, e] = r * fa + rm * ba
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _same_rows(tp, idx):
+    """Whether the tracts ``tp[idx]`` are one and the same (every parameter equal)."""
+    for e in range(1, idx.shape[0]):
+        for j in range(tp.shape[1]):
+            if tp[idx[e], j] != tp[idx[0], j]:
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.kernel.advance` for each.
 
@@ -90,6 +118,9 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
     nu = int(sup[idx[0], L.TR_N])
     att_s, refl_s = _soa_params(sub, idx, ns)
     att_u, refl_u = _soa_params(sup, idx, nu)
+    shared = _same_rows(sub, idx) and _same_rows(sup, idx)     # the usual case: one vowel for all
+    att_s1, refl_s1 = att_s[:, 0].copy(), refl_s[:, 0].copy()
+    att_u1, refl_u1 = att_u[:, 0].copy(), refl_u[:, 0].copy()
     f_s = np.empty((ns, m))
     b_s = np.empty((ns, m))
     f_u = np.empty((nu, m))
@@ -197,13 +228,21 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
         for e in range(m):
             f_s[0, e] = k_s[e] * u[e] + g_s[e] * b_s[0, e]
             f_u[0, e] = k_u[e] * u[e] + g_u[e] * b_u[0, e]
-        _half_step(f_s, b_s, att_s, refl_s, 1, ns)
-        _half_step(f_u, b_u, att_u, refl_u, 1, nu)
+        if shared:
+            _half_step_shared(f_s, b_s, att_s1, refl_s1, 1, ns)
+            _half_step_shared(f_u, b_u, att_u1, refl_u1, 1, nu)
+        else:
+            _half_step(f_s, b_s, att_s, refl_s, 1, ns)
+            _half_step(f_u, b_u, att_u, refl_u, 1, nu)
         for e in range(m):
             b_s[ns - 1, e] = pl[idx[e], s] + lung[e] * f_s[ns - 1, e]
             b_u[nu - 1, e] = g2[e] * phi2[e] + g1[e] * phi1[e] + g3[e] * b_u[nu - 1, e]
-        _half_step(f_s, b_s, att_s, refl_s, 0, ns)
-        _half_step(f_u, b_u, att_u, refl_u, 0, nu)
+        if shared:
+            _half_step_shared(f_s, b_s, att_s1, refl_s1, 0, ns)
+            _half_step_shared(f_u, b_u, att_u1, refl_u1, 0, nu)
+        else:
+            _half_step(f_s, b_s, att_s, refl_s, 0, ns)
+            _half_step(f_u, b_u, att_u, refl_u, 0, nu)
         for e in range(m):
             po[e] = l2[e] * phi2[e] + l1[e] * phi1[e] + l3[e] * po[e]
             phi2[e] = phi1[e]
