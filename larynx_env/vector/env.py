@@ -406,24 +406,25 @@ class LarynxVectorEnv(VectorEnv):
         self._obs[:] = np.minimum(np.maximum(obs, self._obs_low), self._obs_high)
         totals = np.array([env._clipped_total for env in self.envs], dtype=np.int64)
         if merged and not self._truncations.any():
-            ones = np.ones(B, dtype=np.bool_)
+            # Gymnasium's vector-info layout: an array per key (rows of one copy) and its mask
+            cols = np.concatenate((values, tv), axis=1).T.copy()
+            keys = names + tnames
+            masks = np.ones((len(keys) + 5, B), dtype=np.bool_)
             info: dict = {}
-            for j, k in enumerate(names):
-                info[k] = values[:, j].copy()
-                info[f"_{k}"] = ones.copy()
-            for j, k in enumerate(tnames):
-                info[k] = tv[:, j].copy()
-                info[f"_{k}"] = ones.copy()
+            for j, k in enumerate(keys):
+                info[k] = cols[j]
+                info[f"_{k}"] = masks[j]
+            j = len(keys)
             info["time"] = times
-            info["_time"] = ones.copy()
+            info["_time"] = masks[j]
             info["reward_terms"] = merge_infos(terms_l)
-            info["_reward_terms"] = ones.copy()
+            info["_reward_terms"] = masks[j + 1]
             info["action_clipped"] = clipped.copy()
-            info["_action_clipped"] = ones.copy()
+            info["_action_clipped"] = masks[j + 2]
             info["action_clipped_total"] = totals
-            info["_action_clipped_total"] = ones.copy()
+            info["_action_clipped_total"] = masks[j + 3]
             info["success"] = success
-            info["_success"] = ones
+            info["_success"] = masks[j + 4]
             return info
         infos = []
         for i in range(B):
