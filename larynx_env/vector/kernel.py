@@ -103,12 +103,15 @@ def _same_rows(tp, idx):
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.kernel.advance` for each.
 
-    The glottis of each env (posture, rules, body-cover model, flow, noise) runs as in
-    the single-env kernel; the sub- and supraglottal travelling waves of the block live
-    in env-minor arrays ``[section, env]``, so each junction update (W4-W6) runs over
-    all envs of the block in vector registers. Every arithmetic expression is the
-    single-env one, evaluated in the same order, so each env's results are bit for bit
-    those of ``advance`` (all envs must have tracts with the same numbers of sections).
+    The glottis of each env (posture, rules, body-cover model, flow, noise) runs the
+    single-env functions; at a posture sample the collision angles of all colliding envs
+    are iterated together (:func:`larynx_env.posture_model.collision_angles`). The sub-
+    and supraglottal travelling waves of the block live in env-minor arrays
+    ``[section, env]``, so each junction update (W4-W6) runs over all envs of the block in
+    vector registers (with the coefficients loaded once per junction when the envs share
+    a tract). Every arithmetic expression is the single-env one, evaluated in the same
+    order, so each env's results are bit for bit those of ``advance`` (all envs must have
+    tracts with the same numbers of sections).
     Arguments as :func:`advance_batch`; ``idx`` (int64[m]) selects the envs.
     """
     m = idx.shape[0]
