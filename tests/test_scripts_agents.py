@@ -252,3 +252,20 @@ def test_sweep_ray_local(tmp_path):
     assert set(local) == set(remote) and len(remote) == 4
     for cid, r in remote.items():
         assert float(r["f0"]) == pytest.approx(float(local[cid]["f0"]), rel=1e-12)
+
+
+def test_bench_env_json(tmp_path):
+    """Each mode in its own process, the documented JSON rows, ratios to the single env."""
+    out = tmp_path / "bench.json"
+    proc = _run("bench_env.py", "--num-envs", "2", "--modes", "single,subproc,native-1t,native-2t",
+                "--seconds", "0.3", "--json", out)
+    d = json.loads(out.read_text())
+    rows = {(r["mode"], r["num_envs"]): r for r in d["rows"]}
+    assert set(rows) == {("single", 2), ("subproc", 2), ("native-1t", 2), ("native-2t", 2)}
+    single = rows[("single", 2)]["steps_per_s"]
+    for r in d["rows"]:
+        assert r["steps_per_s"] > 0
+        assert r["ratio_to_single"] == pytest.approx(r["steps_per_s"] / single, abs=1e-3)
+    assert d["reset_ms"] > 0 and "native-2t" in proc.stdout
+    bad = _run("bench_env.py", "--modes", "single,nope", check=False)
+    assert bad.returncode != 0 and "--modes" in bad.stderr
