@@ -36,7 +36,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from scipy import fft as _sfft
 
 
@@ -461,31 +461,6 @@ def f0_refined_row(x, fs, lag_lo, lag_hi, nfft, threshold):
     if st >= threshold:
         return fs / (lag_lo - 1 + sel + delta), st
     return 0.0, st
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _f0_rows(x, fs, lag_lo, lag_hi, nfft, threshold, f0, strength):
-    for i in prange(x.shape[0]):
-        f0[i], strength[i] = f0_refined_row(x[i], fs, lag_lo, lag_hi, nfft, threshold)
-
-
-def f0_refined_batch(x, fs: float = FS_DEFAULT, fmin: float = 50.0, fmax: float = 1000.0,
-                     threshold: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`f0_refined` of every row of ``x`` (B, L) at once (no input checks).
-
-    Rows are computed in parallel by the compiled :func:`f0_refined_row`; each gets
-    exactly the result of :func:`f0_refined` on it.
-
-    Returns
-    -------
-    (f0, strength) : float64 arrays of shape (B,).
-    """
-    x = np.ascontiguousarray(x, dtype=np.float64)
-    lag_lo, lag_hi, nfft = f0_lag_range(x.shape[1], fs, fmin, fmax)
-    f0 = np.zeros(x.shape[0])
-    strength = np.zeros(x.shape[0])
-    _f0_rows(x, float(fs), lag_lo, lag_hi, nfft, float(threshold), f0, strength)
-    return f0, strength
 
 
 # ---------------------------------------------------------------------------

@@ -106,6 +106,6 @@ def test_batch_rows_equal_single_windows():
         ag = 8e-6 * (1.0 + np.sin(2 * np.pi * f0 * T)) + 1e-7 * rng.standard_normal(W)
         ug = 1e-4 * np.sin(2 * np.pi * f0 * T) ** 3
         wins.append(window(ag, ug, rng.standard_normal(W), rng.standard_normal(W) * 1e-5))
-    batch = F.phonation_features_batch(np.stack(wins), 1e-3)
-    for w, row in zip(wins, batch):
-        assert row == F.phonation_features(w, 1e-3)
+    batch = F.phonation_feature_array(np.stack(wins).transpose(0, 2, 1), 1e-3)
+    for w, row in zip(wins, batch.tolist()):
+        assert dict(zip(F.PHONATION_NAMES, row)) == F.phonation_features(w, 1e-3)

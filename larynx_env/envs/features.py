@@ -259,12 +259,6 @@ def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, 
     return dict(zip(PHONATION_NAMES, row.tolist()))
 
 
-def phonation_features_batch(wins: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> list:
-    """:func:`phonation_features` of every window of ``wins`` (B, W, N_OUT), as a list of dicts."""
-    arr = phonation_feature_array(np.asarray(wins).transpose(0, 2, 1), x02_rest, distance, fs)
-    return [dict(zip(PHONATION_NAMES, row)) for row in arr.tolist()]
-
-
 def posture_features(state: np.ndarray, x02_rest: float) -> dict:
     """Posture-only features of a simulator state."""
     return {
