@@ -71,6 +71,13 @@ def _rotate(s, c, d):
 
 
 @njit(cache=True, error_model="numpy")
+def _collision_iterate(s, c, xi):
+    """x02 of an iterate with sin ``s`` and cos ``c`` (P1) and its gradient step (P12)."""
+    x = X_CAJ - _DX0 * c + Y_CAJ * s + xi
+    return x, -COL_MU * (2.0 * (x - COL_EPS) * (_DX0 * s + Y_CAJ * c))
+
+
+@njit(cache=True, error_model="numpy")
 def collision_angle(theta, xi):
     """Collision angle theta_c by the reference's fixed gradient iteration (P12, D26).
 
@@ -86,10 +93,9 @@ def collision_angle(theta, xi):
     s = np.sin(th)
     j = 0
     while True:
-        x = X_CAJ - _DX0 * c + Y_CAJ * s + xi            # vp_x(th, xi), (P1)
+        x, d = _collision_iterate(s, c, xi)
         if (0.0 < x < COL_EPS) or j > COL_MAXITER:
             break
-        d = -COL_MU * (2.0 * (x - COL_EPS) * (_DX0 * s + Y_CAJ * c))
         th = th + d
         if abs(d) < COL_TAYLOR_MAX:
             s, c = _rotate(s, c, d)
@@ -116,9 +122,10 @@ def collision_angles(theta, xi, out):
     big = np.zeros(m, dtype=np.bool_)
     for j in range(COL_MAXITER + 2):
         for e in range(m):
-            x = X_CAJ - _DX0 * c[e] + Y_CAJ * s[e] + xi[e]
+            x, d = _collision_iterate(s[e], c[e], xi[e])
             step = go[e] and not (0.0 < x < COL_EPS) and j <= COL_MAXITER
-            d = -COL_MU * (2.0 * (x - COL_EPS) * (_DX0 * s[e] + Y_CAJ * c[e])) if step else 0.0
+            if not step:
+                d = 0.0
             big[e] = big[e] or abs(d) >= COL_TAYLOR_MAX
             th[e] = th[e] + d
             s[e], c[e] = _rotate(s[e], c[e], d)          # d = 0 leaves s, c exactly

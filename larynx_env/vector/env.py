@@ -317,18 +317,11 @@ class LarynxVectorEnv(VectorEnv):
             k0 = self._states[idx, L.N_SAMPLE] + 1
             for j in np.flatnonzero(k0 < N_TR):                # lung-pressure onset ramp (first steps only)
                 self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
-            ps_list = new_ps.tolist()
-            n_clip = clipped[idx].tolist()
-            for j, i in enumerate(idx.tolist()):
-                env = self.envs[i]
-                env._act = new_act[j]
-                env._ps = ps_list[j]
-                env._clipped_total += n_clip[j]
-                if env.sim.noise:
-                    env.sim.rng.standard_normal(out=self._w[i])
-                else:
-                    self._w[i] = 0.0
-            return clipped
+            for env, act_j, ps_j, n_j in zip([self.envs[i] for i in idx], new_act, new_ps.tolist(),
+                                            clipped[idx].tolist()):
+                env._act = act_j
+                env._ps = ps_j
+                env._clipped_total += n_j
         if self.phonation:
             for i in idx.tolist():
                 env = self.envs[i]
@@ -374,7 +367,6 @@ class LarynxVectorEnv(VectorEnv):
         in one env; observations and infos are assembled for the whole batch.
         """
         B = self.num_envs
-        e0 = self.envs[0]
         values = np.concatenate((self._feat_out, self._cmd_act, self._cmd_ps[:, None] * 1e-3), axis=1)
         names = self._value_names
         rows = values.tolist()
@@ -401,13 +393,13 @@ class LarynxVectorEnv(VectorEnv):
         self._terminations[:] = False
         tnames = self._target_names
         tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
-        obs = np.concatenate((values, tv), axis=1)
-        obs[~np.isfinite(obs)] = 0.0
+        vt = np.concatenate((values, tv), axis=1)                   # unclipped: the infos' values
+        obs = np.where(np.isfinite(vt), vt, 0.0)
         self._obs[:] = np.minimum(np.maximum(obs, self._obs_low), self._obs_high)
         totals = np.array([env._clipped_total for env in self.envs], dtype=np.int64)
         if merged and not self._truncations.any():
             # Gymnasium's vector-info layout: an array per key (rows of one copy) and its mask
-            cols = np.concatenate((values, tv), axis=1).T.copy()
+            cols = vt.T.copy()
             keys = names + tnames
             masks = np.ones((len(keys) + 5, B), dtype=np.bool_)
             info: dict = {}
