@@ -388,7 +388,8 @@ def _latest_points(specs: list[dict]) -> str:
 # ----------------------------------------------------------------------------- the benchmark
 def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 1.0, out="runs/benchmark",
                   episodes: int = HELDOUT_EPISODES, curve_episodes: int = CURVE_EPISODES, ray=None,
-                  docs=DOCS, progress: str = "auto", log=_log, train: bool = True, export=None) -> dict:
+                  docs=DOCS, progress: str = "auto", log=_log, train: bool = True, export=None,
+                  merge_docs: bool = True) -> dict:
     """Run (or finish) a benchmark and write ``<out>/benchmarks.json`` and, unless ``docs`` is None, the docs.
 
     Parameters
@@ -405,6 +406,9 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
     train : bool, False only reports what is finished (the references are evaluated if not cached).
     export : None, or a directory to write each task's best run to in the pretrained format
         (``agents/pretrained`` ships them).
+    merge_docs : bool, lay this benchmark's tasks over the page's current tables (default; the
+        other tasks' tables are kept, :func:`merge_benchmarks`) instead of writing the page from
+        this benchmark alone.
 
     Returns the aggregated results (the content of ``benchmarks.json``).
     """
@@ -449,7 +453,7 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
     if export is not None:
         export_best(out, runs, export, log=log)
     if docs is not None:
-        write_docs(bench, docs)
+        write_docs(bench, docs, merge=merge_docs)
         log(f"wrote {docs} and its learning curves")
     return bench
 
@@ -507,7 +511,9 @@ def aggregate(out, runs: list[dict], episodes: int, budget_scale: float, wall_se
     "runs": {algo: [per-seed {seed, timesteps, train_seconds, success_rate, return}]},
     "curves": {algo: {"timesteps": [...], "return_mean"/"return_sd"/"success_mean"/"success_sd": [...]}},
     "missing": [...] }}}``. Trained agents are keyed by algorithm (``ppo``, ``sac``); the
-    non-learned references by name (their ``n`` is 1: they have no training seed).
+    non-learned references by name (their ``n`` is 1: they have no training seed). Each task
+    entry also holds ``train_seconds`` and ``run_seconds`` (with the held-out evaluations),
+    summed over its runs.
     """
     from .training import versions
     out = Path(out)
@@ -528,8 +534,12 @@ def aggregate(out, runs: list[dict], episodes: int, budget_scale: float, wall_se
                     entry["missing"].append(f"{algo} seed {r['seed']}")
             if not results:
                 continue
-            train_s += sum(res["train_seconds"] for res in results)
-            wall_s += sum(res.get("wall_seconds", res["train_seconds"]) for res in results)
+            t_s = sum(res["train_seconds"] for res in results)
+            w_s = sum(res.get("wall_seconds", res["train_seconds"]) for res in results)
+            entry["train_seconds"] = round(entry.get("train_seconds", 0.0) + t_s, 1)
+            entry["run_seconds"] = round(entry.get("run_seconds", 0.0) + w_s, 1)
+            train_s += t_s
+            wall_s += w_s
             summaries = [res["heldout"] for res in results]
             entry["agents"][algo] = {k: _stats([s.get(k) for s in summaries]) for k in _metric_keys(summaries)}
             entry["runs"][algo] = [{"seed": res["seed"], "timesteps": res["timesteps"],
@@ -546,6 +556,53 @@ def aggregate(out, runs: list[dict], episodes: int, budget_scale: float, wall_se
             "versions": versions()}
     if wall_seconds is not None:
         meta["wall_seconds_last_invocation"] = round(wall_seconds, 1)
+    return {"meta": meta, "tasks": tasks}
+
+
+#: meta entries that must agree for two benchmarks to share one page
+MERGE_KEYS = ("heldout_episodes", "heldout_seed", "curve_seed", "budget_scale")
+
+
+def merge_benchmarks(old: dict | None, new: dict) -> dict:
+    """``new`` (a benchmark of some tasks) laid over ``old`` (e.g. the current docs/benchmarks.json).
+
+    Every task of ``new`` replaces ``old``'s entry of the same task, whatever its version
+    (a task re-benchmarked on ``-v1`` drops its ``-v0`` table); the other tasks of ``old`` are
+    kept as they are. The tasks are ordered as registered. The totals in ``meta`` are summed
+    over the kept entries (``run_seconds_total`` only when every entry has its
+    ``run_seconds``); ``meta["kept"]`` lists the tasks taken from ``old`` with the package
+    versions they were trained with.
+
+    Raises
+    ------
+    ValueError
+        If the two were evaluated differently (held-out episodes or seeds, curve seed,
+        budget scale): their tables would not be comparable on one page.
+    """
+    from larynx_env.registration import task_of
+    if not old or not old.get("tasks"):
+        return new
+    om, nm = old["meta"], new["meta"]
+    for key in MERGE_KEYS:
+        if om.get(key) != nm.get(key):
+            raise ValueError(f"cannot merge benchmarks with different {key} ({om.get(key)!r} on the page, "
+                             f"{nm.get(key)!r} in this run): write this run to another page (--docs PATH)")
+    replaced = {task_of(eid) for eid in new["tasks"]}
+    kept = {eid: e for eid, e in old["tasks"].items() if task_of(eid) not in replaced}
+    if not kept:
+        return new
+    order = {t: i for i, t in enumerate(task_names())}
+    tasks = dict(sorted({**kept, **new["tasks"]}.items(), key=lambda kv: order.get(task_of(kv[0]), len(order))))
+
+    def train_s(e):
+        return e.get("train_seconds", sum(r["train_seconds"] for rs in e.get("runs", {}).values() for r in rs))
+
+    meta = dict(nm)
+    meta["seeds"] = sorted(set(om.get("seeds", [])) | set(nm.get("seeds", [])))
+    meta["train_seconds_total"] = round(sum(train_s(e) for e in tasks.values()), 1)
+    runs_s = [e.get("run_seconds") for e in tasks.values()]
+    meta["run_seconds_total"] = round(sum(runs_s), 1) if None not in runs_s else None
+    meta["kept"] = {"tasks": list(kept), "versions": om.get("kept", {}).get("versions", om.get("versions"))}
     return {"meta": meta, "tasks": tasks}
 
 
@@ -615,8 +672,12 @@ def render_markdown(bench: dict, png_dir: str = "benchmarks") -> str:
              "(voicing error: fraction of steps whose voicing misses the schedule); penalty sum: the weighted sum "
              "|w|·term of the task's penalty terms (effort, and on Hyperfunction-v0 the hyperfunction terms), "
              "episode mean per step.", "",
-             f"Time of the runs in this table: {m['train_seconds_total']:.0f} s of training, "
-             f"{m.get('run_seconds_total', m['train_seconds_total']):.0f} s with their evaluations.", ""]
+             f"Time of the runs in this table: {m['train_seconds_total']:.0f} s of training"
+             + (f", {m['run_seconds_total']:.0f} s with their evaluations." if m.get("run_seconds_total") is not None
+                else "."), ""]
+    if m.get("kept"):
+        lines[-1:-1] = [f"Tables kept from an earlier benchmark (not re-run with the others): "
+                        f"{', '.join(m['kept']['tasks'])}."]
     for eid, entry in bench["tasks"].items():
         lines += [f"## {eid}", ""]
         agents = entry["agents"]
@@ -679,14 +740,27 @@ def plot_curves(entry: dict, eid: str, path: Path) -> None:
     plt.close(fig)
 
 
-def write_docs(bench: dict, docs=DOCS) -> None:
-    """Write the Markdown page, its JSON source next to it and the learning-curve PNGs."""
+def write_docs(bench: dict, docs=DOCS, merge: bool = True) -> dict:
+    """Write the Markdown page, its JSON source next to it and the learning-curve PNGs.
+
+    With ``merge`` (the default) ``bench`` is laid over the page's current JSON
+    (:func:`merge_benchmarks`): re-benchmarking some tasks updates their tables and keeps the
+    others. A PNG of a task version no longer on the page is removed. Returns what was written.
+    """
     docs = Path(docs)
     png_dir = docs.with_suffix("")
+    src = docs.with_suffix(".json")
+    if merge and src.is_file():
+        bench = merge_benchmarks(json.loads(src.read_text(encoding="utf-8")), bench)
     docs.parent.mkdir(parents=True, exist_ok=True)
-    _write_json(docs.with_suffix(".json"), bench)
+    _write_json(src, bench)
+    pngs = {curve_png_name(eid) for eid, e in bench["tasks"].items() if e.get("curves")}
     for eid, entry in bench["tasks"].items():
         if entry.get("curves"):
             plot_curves(entry, eid, png_dir / curve_png_name(eid))
+    for stale in png_dir.glob("*-v*.png") if png_dir.is_dir() else ():
+        if stale.name not in pngs:
+            stale.unlink()
     old = docs.read_text(encoding="utf-8") if docs.is_file() else ""
     docs.write_text(update_markdown(old, render_markdown(bench, png_dir.name)), encoding="utf-8")
+    return bench

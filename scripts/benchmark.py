@@ -12,7 +12,9 @@ seeds 1000000 + i) next to the non-learned references that apply to the task (ra
 constant:I, and feedback, inverse or schedule). Writes ``<out>/benchmarks.json`` (per task and
 agent: mean and SD across seeds of the return, success rate, task errors, hyperfunction
 measures and reward terms) and regenerates ``docs/benchmarks.md`` (``--docs``) with one
-learning-curve PNG per task in ``docs/benchmarks/``.
+learning-curve PNG per task in ``docs/benchmarks/``. A benchmark of some tasks (``--tasks``)
+replaces their tables on the page and keeps the other tasks' (``--replace-docs``: the page
+from this benchmark alone).
 
 Re-running the same command continues a killed benchmark: finished runs (their
 ``result.json``) are kept, an unfinished run continues from its newest checkpoint.
@@ -51,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"episodes per learning-curve point (default {CURVE_EPISODES})")
     p.add_argument("--docs", type=Path, default=DOCS, help="Markdown page to regenerate (default docs/benchmarks.md)")
     p.add_argument("--no-docs", action="store_true", help="do not regenerate the docs page")
+    p.add_argument("--replace-docs", action="store_true",
+                   help="write the docs page from this benchmark alone (default: its tasks replace their tables "
+                        "on the page, the other tasks' tables are kept)")
     p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                    help="run on Ray: no ADDRESS starts a local instance; 'auto' or host:port connects")
     p.add_argument("--progress", choices=("auto", "bar", "log", "off"), default="auto",
@@ -83,7 +88,8 @@ def main(argv=None) -> int:
         p.error("--ray: Ray is not installed; install the optional extra: pip install 'larynx-env[ray]'")
     B.run_benchmark(args.tasks, args.algos, args.seeds, args.budget_scale, args.out, args.episodes,
                     args.curve_episodes, ray=args.ray, docs=None if args.no_docs else args.docs,
-                    progress=args.progress, train=not args.report, export=args.export_pretrained)
+                    progress=args.progress, train=not args.report, export=args.export_pretrained,
+                    merge_docs=not args.replace_docs)
     return 0
 
 

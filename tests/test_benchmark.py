@@ -208,6 +208,57 @@ def test_evaluate_and_rollout_run_the_pretrained_agent(tmp_path):
 
 
 # ----------------------------------------------------------------------------- docs
+def _bench(tasks: dict, budget_scale=1.0, seeds=(0, 1, 2)):
+    meta = {"heldout_episodes": 50, "heldout_seed": B.HELDOUT_SEED, "curve_seed": B.CURVE_SEED,
+            "budget_scale": budget_scale, "seeds": list(seeds), "versions": {"larynx-env": "x"}}
+    entries = {}
+    for eid, (train_s, run_s) in tasks.items():
+        runs = [{"seed": k, "timesteps": 10, "train_seconds": train_s / len(seeds), "success_rate": 1.0,
+                 "return": 1.0} for k in seeds]
+        e = {"agents": {"ppo": {"return": {"mean": 1.0, "sd": 0.0, "n": 3}}}, "runs": {"ppo": runs},
+             "curves": {"ppo": {"timesteps": [5, 10], "return_mean": [0.5, 1.0], "return_sd": [0.1, 0.1],
+                                "success_mean": [0.5, 1.0], "success_sd": [0.1, 0.1], "n_seeds": 3}},
+             "missing": []}
+        if run_s is not None:
+            e.update(train_seconds=train_s, run_seconds=run_s)
+        entries[eid] = e
+    meta["train_seconds_total"] = sum(t for t, _ in tasks.values())
+    meta["run_seconds_total"] = sum(r or t for t, r in tasks.values())
+    return {"meta": meta, "tasks": entries}
+
+
+def test_a_benchmark_of_some_tasks_replaces_their_tables_and_keeps_the_others(tmp_path):
+    old = _bench({"Larynx/Posture-v0": (100.0, None), "Larynx/PitchTarget-v0": (200.0, None),
+                  "Larynx/LoudnessTarget-v0": (300.0, None)})
+    new = _bench({"Larynx/LoudnessTarget-v1": (50.0, 60.0), "Larynx/Posture-v0": (10.0, 12.0)}, seeds=(0,))
+    m = B.merge_benchmarks(old, new)
+    # the re-run tasks replace their entries (LoudnessTarget's v0 table goes), in registration order
+    assert list(m["tasks"]) == ["Larynx/Posture-v0", "Larynx/PitchTarget-v0", "Larynx/LoudnessTarget-v1"]
+    assert m["tasks"]["Larynx/Posture-v0"] is new["tasks"]["Larynx/Posture-v0"]
+    assert m["tasks"]["Larynx/PitchTarget-v0"] is old["tasks"]["Larynx/PitchTarget-v0"]
+    assert m["meta"]["train_seconds_total"] == pytest.approx(200.0 + 50.0 + 10.0)
+    assert m["meta"]["run_seconds_total"] is None          # the kept entry has no evaluation time
+    assert m["meta"]["kept"] == {"tasks": ["Larynx/PitchTarget-v0"], "versions": {"larynx-env": "x"}}
+    assert m["meta"]["seeds"] == [0, 1, 2]
+    assert "Tables kept from an earlier benchmark (not re-run with the others): Larynx/PitchTarget-v0." in \
+        B.render_markdown(m)
+    assert B.merge_benchmarks(None, new) is new and B.merge_benchmarks(old, old)["tasks"] == old["tasks"]
+    with pytest.raises(ValueError, match="budget_scale.*--docs"):
+        B.merge_benchmarks(old, _bench({"Larynx/Posture-v0": (1.0, 1.0)}, budget_scale=0.01))
+    # on the page: the JSON is merged, the PNG of the replaced version is removed
+    docs = tmp_path / "benchmarks.md"
+    B.write_docs(old, docs)
+    assert (tmp_path / "benchmarks" / "LoudnessTarget-v0.png").is_file()
+    written = B.write_docs(new, docs)
+    assert json.loads(docs.with_suffix(".json").read_text())["tasks"].keys() == written["tasks"].keys() \
+        == m["tasks"].keys()
+    assert B.render_markdown(written) in docs.read_text()
+    assert sorted(f.name for f in (tmp_path / "benchmarks").iterdir()) == [
+        "LoudnessTarget-v1.png", "PitchTarget-v0.png", "Posture-v0.png"]
+    B.write_docs(new, docs, merge=False)
+    assert list(json.loads(docs.with_suffix(".json").read_text())["tasks"]) == list(new["tasks"])
+
+
 def test_benchmarks_doc_is_current():
     """docs/benchmarks.md is what scripts/benchmark.py renders from docs/benchmarks.json."""
     doc, src = ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "benchmarks.json"
