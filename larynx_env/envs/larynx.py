@@ -57,9 +57,11 @@ A flat ``Box`` (float32) of named features over the last analysis window (defaul
 | a_LCA, a_IA, a_PCA, a_CT, a_TA | – | 0–1 | current activations |
 | lung_pressure | kPa | 0–10 | current lung pressure |
 | target_* | task | task | the task's current targets (see the task) |
+| f0_error, spl_error | st, dB | ±24, ±40 | task option ``error_features=True`` only (on in the -v1 versions that list it): signed error of the measured f0 (12 log2(f0 / target_f0); −24 st when unvoiced) and SPL (spl − target_spl; −40 dB when silent) for the task's targets, clipped to the bounds |
 
 The posture-only task (Posture-v0) observes strain, vp_distance, a_pgo, x02 (mm,
-−2–10), y02 (mm, −10–25), the activations and its targets. Observation values are
+−2–10), y02 (mm, −10–25), the activations and its targets (with ``error_features=True``
+also ``strain_error`` and ``vp_distance_error``, percentage points, ±100 and ±220). Observation values are
 clipped to the bounds and NaN is replaced by 0, so observations always lie in
 ``observation_space``; ``info`` holds the unclipped feature values under the same names
 (e.g. ``info["spl"]`` can be negative for silence).
@@ -244,7 +246,8 @@ class LarynxEnv(gym.Env):
         base = F.PHONATION_FEATURES if self.task.phonation else F.POSTURE_FEATURES
         act_features = F.BILATERAL_ACTIVATION_FEATURES if self.bilateral else F.ACTIVATION_FEATURES
         self.features = tuple(base) + act_features + (
-            (F.LUNG_FEATURE,) if self.task.phonation else ()) + tuple(self.task.target_features)
+            (F.LUNG_FEATURE,) if self.task.phonation else ()) + tuple(self.task.target_features) + \
+            self.task.error_features()
         self.observation_names = tuple(f.name for f in self.features)
         self.observation_space = spaces.Box(
             np.array([f.low for f in self.features], dtype=np.float32),
@@ -324,11 +327,15 @@ class LarynxEnv(gym.Env):
         return feats
 
     def _observation(self, feats: dict, targets: dict) -> np.ndarray:
+        if self.task.config.error_features and feats:
+            return self._pack(targets, self.task.error_values(feats, targets), feats)
         return self._pack(targets, feats)
 
     def _info(self, feats, targets, terms=None, clipped=0) -> dict:
         info = {k: float(v) for k, v in feats.items()}
         info.update({k: float(v) for k, v in targets.items()})
+        if self.task.config.error_features and feats:
+            info.update(self.task.error_values(feats, targets))
         info["time"] = self.time
         info["reward_terms"] = dict(terms or {})
         info["action_clipped"] = int(clipped)

@@ -207,8 +207,9 @@ class LarynxVectorEnv(VectorEnv):
         act_features = F.BILATERAL_ACTIVATION_FEATURES if self.bilateral else F.ACTIVATION_FEATURES
         self._value_names = F.PHONATION_NAMES + tuple(f.name for f in act_features) + (F.LUNG_FEATURE.name,)
         self._target_names = tuple(f.name for f in e0.task.target_features)
+        self._error_names = tuple(f.name for f in e0.task.error_features())   # option error_features
         self._batched_task = type(e0.task).batched()       # reward terms for all envs at once
-        if self.phonation and e0.observation_names != self._value_names + self._target_names:
+        if self.phonation and e0.observation_names != self._value_names + self._target_names + self._error_names:
             raise AssertionError("observation layout differs from the batched assembly")
         self._obs_low, self._obs_high = e0._pack.low, e0._pack.high     # the single env's clip bounds
         self._cmd_act = np.zeros((B, n_musc))             # commanded activations and lung pressure
@@ -495,6 +496,12 @@ class LarynxVectorEnv(VectorEnv):
             trunc.append(env.max_steps is not None and env._t >= env.max_steps)
         tnames = self._target_names
         tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
+        if self._error_names:
+            # the signed target errors (task option error_features), after the targets
+            err = self.envs[0].task.batch_error_values({k: values[:, j] for j, k in enumerate(names)},
+                                                       {k: tv[:, j] for j, k in enumerate(tnames)})
+            tv = np.concatenate((tv, np.stack([err[k] for k in self._error_names], axis=1)), axis=1)
+            tnames = tnames + self._error_names
         if self._batched_task:
             # every env's task has the options of env 0's: its batched forms serve all
             task = self.envs[0].task

@@ -1,12 +1,78 @@
 """Task interface: targets, reward terms and episode end (the simulator knows none of them)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from ..features import Feature
+from ..rewards import semitones, semitones_batch
 from .common import check_activation, check_number
+
+
+@dataclass(frozen=True)
+class ErrorFeature:
+    """A signed-error observation entry of a target (task option ``error_features``).
+
+    ``feature`` is the observation entry (name, unit, bounds ±``feature.high``),
+    ``measured`` the feature compared with the target ``target`` and ``kind`` how:
+    ``"semitones"`` (12 log2(measured / target); unvoiced steps, f0 = 0, give the lower
+    bound), ``"db"`` (measured − target; silent steps, SPL ≤ 0 dB, give the lower bound)
+    or ``"difference"`` (measured − target). Values are clipped to the bounds.
+    """
+
+    feature: Feature
+    target: str
+    measured: str
+    kind: str
+
+
+#: the error entries of the targets that have one, in the order of the targets
+ERROR_FEATURES = {
+    "target_f0": ErrorFeature(
+        Feature("f0_error", "st", -24.0, 24.0, "signed f0 error 12 log2(f0 / target_f0), clipped to ±24 st; "
+                "-24 st when unvoiced (f0 = 0)"), "target_f0", "f0", "semitones"),
+    "target_spl": ErrorFeature(
+        Feature("spl_error", "dB", -40.0, 40.0, "signed SPL error spl - target_spl, clipped to ±40 dB; -40 dB "
+                "when silent (spl <= 0 dB)"), "target_spl", "spl", "db"),
+    "target_strain": ErrorFeature(
+        Feature("strain_error", "%", -100.0, 100.0, "signed strain error strain - target_strain (percentage "
+                "points), clipped to ±100"), "target_strain", "strain", "difference"),
+    "target_vp_distance": ErrorFeature(
+        Feature("vp_distance_error", "%", -220.0, 220.0, "signed VP-distance error vp_distance - "
+                "target_vp_distance (percentage points), clipped to ±220"),
+        "target_vp_distance", "vp_distance", "difference"),
+}
+
+
+def _error_value(e: ErrorFeature, measured: float, target: float) -> float:
+    """The signed error of one step (Python floats; :func:`_error_batch` is its batched form)."""
+    lo, hi = e.feature.low, e.feature.high
+    if e.kind == "semitones":
+        v = semitones(measured, target)                  # -48 st when unvoiced: clipped to lo
+    elif e.kind == "db":
+        v = measured - target if measured > 0.0 else lo
+    else:
+        v = measured - target
+    if not math.isfinite(v):
+        v = lo
+    return min(max(v, lo), hi)
+
+
+def _error_batch(e: ErrorFeature, measured: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """:func:`_error_value` element by element (float64 arrays; same operations)."""
+    lo, hi = e.feature.low, e.feature.high
+    measured = np.asarray(measured, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    if e.kind == "semitones":
+        v = semitones_batch(measured, target)
+    elif e.kind == "db":
+        v = np.where(measured > 0.0, measured - target, lo)
+    else:
+        v = measured - target
+    v = np.where(np.isfinite(v), v, lo)
+    return np.minimum(np.maximum(v, lo), hi)
 
 
 @dataclass(frozen=True)
@@ -35,6 +101,12 @@ class Task:
         True when the 6th action entry sets the lung pressure.
     target_features : tuple of Feature
         Targets appended to the observation.
+
+    With the option ``error_features=True`` the observation also holds, after the
+    targets, the signed error of the measured feature for each target that has one
+    (:data:`ERROR_FEATURES`: ``f0_error`` in semitones, ``spl_error`` in dB,
+    ``strain_error`` and ``vp_distance_error`` in percentage points); see
+    :meth:`error_features`.
     """
 
     name = "Task"
@@ -51,6 +123,7 @@ class Task:
         initial_activation: tuple = (0.5, 0.5, 0.0, 0.3, 0.4)
         initial_lung_pressure: float = 1400.0   # Pa, warm-up pressure with breathing control
         weights: dict = field(default_factory=dict)
+        error_features: bool = False            # append the signed target errors to the observation
 
     #: whether ``reset(options={"targets": ...})`` / :meth:`set_targets` can fix the targets
     #: (False for tasks whose targets follow a schedule drawn per episode)
@@ -80,6 +153,12 @@ class Task:
         c.lung_pressure = check_number("lung_pressure", c.lung_pressure, 0.0, 10000.0)
         c.initial_lung_pressure = check_number("initial_lung_pressure", c.initial_lung_pressure, 0.0, 10000.0)
         c.initial_activation = check_activation("initial_activation", c.initial_activation)
+        if not isinstance(c.error_features, (bool, np.bool_)):
+            raise ValueError(f"error_features: expected true or false, got {c.error_features!r}")
+        c.error_features = bool(c.error_features)
+        if c.error_features and not any(f.name in ERROR_FEATURES for f in self.target_features):
+            raise ValueError(f"error_features: {self.name} has no target with an error entry (those of "
+                             f"{', '.join(ERROR_FEATURES)}); leave it false")
         if c.weights is None:
             c.weights = {}
         if not isinstance(c.weights, dict):
@@ -101,6 +180,27 @@ class Task:
         d = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
         d["weights"] = dict(self.weights)
         return d
+
+    # ------------------------------------------------------------------ error features
+    def error_specs(self) -> tuple:
+        """The :class:`ErrorFeature` of each target with an error entry (empty unless the
+        option ``error_features`` is on), in target order."""
+        if not self.config.error_features:
+            return ()
+        return tuple(ERROR_FEATURES[f.name] for f in self.target_features if f.name in ERROR_FEATURES)
+
+    def error_features(self) -> tuple:
+        """The observation entries of :meth:`error_specs` (appended after the targets)."""
+        return tuple(e.feature for e in self.error_specs())
+
+    def error_values(self, feats: dict, targets: dict) -> dict[str, float]:
+        """The signed errors of this step (``{}`` with ``error_features`` off), clipped to their bounds."""
+        return {e.feature.name: _error_value(e, float(feats[e.measured]), float(targets[e.target]))
+                for e in self.error_specs()}
+
+    def batch_error_values(self, feats: dict, targets: dict) -> dict:
+        """:meth:`error_values` of a batch: ``feats``/``targets`` map names to float64 arrays over envs."""
+        return {e.feature.name: _error_batch(e, feats[e.measured], targets[e.target]) for e in self.error_specs()}
 
     # ------------------------------------------------------------------ interface
     @classmethod

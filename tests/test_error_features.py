@@ -1,0 +1,134 @@
+"""Task option ``error_features``: the signed target errors appended to the observation.
+
+* The entries follow the targets, with bounded observation-space entries; their values
+  equal the error of the step's measured feature (f0 in semitones, SPL in dB, posture
+  strain and VP distance in percentage points), with the documented bounds for unvoiced
+  or silent steps.
+* Single env and batched vector env agree bit for bit (phonation, bilateral, posture).
+* Off by default: the default observation is unchanged.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import larynx_env  # noqa: F401
+from larynx_env.envs import make_task
+from larynx_env.envs.tasks.base import ERROR_FEATURES
+
+ON = {"error_features": True}
+
+
+def make(eid, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        return gym.make(eid, **kw)
+
+
+@pytest.mark.parametrize("eid, names", [
+    ("Larynx/LoudnessTarget-v0", ("spl_error",)),
+    ("Larynx/PitchLoudness-v0", ("f0_error", "spl_error")),
+    ("Larynx/PitchTarget-v0", ("f0_error",)),
+    ("Larynx/ParalysisCompensation-v0", ("f0_error", "spl_error")),
+    ("Larynx/Posture-v0", ("strain_error", "vp_distance_error")),
+])
+def test_layout_and_space(eid, names):
+    off, on = make(eid), make(eid, task_options=ON)
+    n_off = off.observation_space.shape[0]
+    assert on.observation_space.shape == (n_off + len(names),)
+    assert on.unwrapped.observation_names == off.unwrapped.observation_names + names
+    lo, hi = on.observation_space.low[n_off:], on.observation_space.high[n_off:]
+    assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo == -hi) and np.all(hi > 0)
+    assert [r[0] for r in on.unwrapped.observation_table()][n_off:] == list(names)
+
+
+@pytest.mark.parametrize("eid", ["Larynx/LoudnessTarget-v0", "Larynx/PitchLoudness-v0", "Larynx/Posture-v0"])
+def test_values_are_the_errors(eid):
+    env = make(eid, task_options=ON)
+    u = env.unwrapped
+    obs, info = env.reset(seed=2)
+    rng = np.random.default_rng(1)
+    seen = 0
+    for t in range(12):
+        for name in u.task.error_features():
+            e = ERROR_FEATURES["target_" + name.name[:-len("_error")]]
+            m, tg = info[e.measured], info[e.target]
+            if e.kind == "semitones":
+                want = 12.0 * math.log2(m / tg) if m > 0 else -24.0
+            elif e.kind == "db":
+                want = m - tg if m > 0 else -40.0
+            else:
+                want = m - tg
+            want = min(max(want, name.low), name.high)
+            assert info[name.name] == pytest.approx(want, abs=1e-12)
+            j = u.observation_names.index(name.name)
+            assert obs[j] == np.float32(info[name.name])
+            assert obs in env.observation_space
+            seen += 1
+        obs, _, _, _, info = env.step(rng.uniform(0, 1, env.action_space.shape).astype(np.float32))
+    assert seen >= 12
+
+
+def test_unvoiced_and_silent_bounds():
+    task = make_task("PitchLoudness", error_features=True)
+    tg = {"target_f0": 150.0, "target_spl": 80.0}
+    assert task.error_values({"f0": 0.0, "spl": 0.0}, tg) == {"f0_error": -24.0, "spl_error": -40.0}
+    assert task.error_values({"f0": 150.0 * 2 ** 3, "spl": 200.0}, tg) == {"f0_error": 24.0, "spl_error": 40.0}
+    assert task.error_values({"f0": 300.0, "spl": 79.5}, tg) == {"f0_error": 12.0, "spl_error": -0.5}
+    assert task.error_values({"f0": float("nan"), "spl": float("nan")}, tg) == {"f0_error": -24.0,
+                                                                                  "spl_error": -40.0}
+    b = task.batch_error_values({"f0": np.array([0.0, 300.0, 140.0]), "spl": np.array([-3.0, 79.5, 91.2])},
+                                {"target_f0": np.full(3, 150.0), "target_spl": np.full(3, 80.0)})
+    for i, (f0, spl) in enumerate([(0.0, -3.0), (300.0, 79.5), (140.0, 91.2)]):
+        one = task.error_values({"f0": f0, "spl": spl}, tg)
+        assert b["f0_error"][i] == one["f0_error"] and b["spl_error"][i] == one["spl_error"]
+
+
+def test_option_checked():
+    with pytest.raises(ValueError, match="error_features"):
+        make_task("LoudnessTarget", error_features="yes")
+    assert make_task("LoudnessTarget").config.error_features is False
+    with pytest.raises(ValueError, match="error_features: VoicingGesture has no target"):
+        make_task("VoicingGesture", error_features=True)
+
+
+@pytest.mark.parametrize("eid", ["Larynx/LoudnessTarget-v0", "Larynx/PitchLoudness-v0",
+                                 "Larynx/ParalysisCompensation-v0", "Larynx/Posture-v0",
+                                 "Larynx/Hyperfunction-v0"])
+def test_vector_env_equals_single_envs(eid):
+    """Bit for bit against SyncVectorEnv (batched finish; bilateral and posture env by env), across resets."""
+    from test_vector import same
+    from larynx_env.vector import LarynxVectorEnv
+    venv = LarynxVectorEnv(eid, 3, episode_length=0.1, task_options=ON)
+    sync = gym.vector.SyncVectorEnv([lambda: make(eid, max_episode_steps=10, task_options=ON) for _ in range(3)])
+    same(venv.reset(seed=3), sync.reset(seed=3), "reset")
+    assert venv.single_observation_space == sync.single_observation_space
+    rng = np.random.default_rng(0)
+    dones = 0
+    for t in range(25):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        s1, s2 = venv.step(a), sync.step(a)
+        same(s1, s2, f"step {t}")
+        dones += int(np.sum(s1[2] | s1[3]))
+    assert dones >= 3 * 2
+    assert "spl_error" in s1[4] or "strain_error" in s1[4]
+
+
+@pytest.mark.parametrize("eid", ["Larynx/LoudnessTarget-v0", "Larynx/Posture-v0"])
+def test_default_off_unchanged(eid):
+    """error_features=False (explicit) gives the default env's episode bit for bit."""
+    def episode(**kw):
+        env = make(eid, **kw)
+        obs, info = env.reset(seed=7)
+        out = [obs]
+        for _ in range(6):
+            obs, r, *_ , info = env.step(np.full(env.action_space.shape, 0.4, np.float32))
+            out.append(np.append(obs, r))
+        assert not any(k.endswith("_error") for k in info)
+        return out
+    for a, b in zip(episode(), episode(task_options={"error_features": False})):
+        assert np.array_equal(a, b)
