@@ -63,12 +63,14 @@ def tract_parameters(areas, dz, kind):
 
 @njit(cache=True, error_model="numpy")
 def _scatter(f, b, att, refl, j):
-    """Junction between sections j and j+1 (0-based) (W4)."""
-    r = refl[j]
+    """Junction between sections j and j+1 (0-based) (W4), in its one-multiplier form:
+    with fa = a_j f_j, ba = a_{j+1} b_{j+1} and d = r_j (fa - ba), f_{j+1} = fa + d
+    = (1 + r_j) fa - r_j ba and b_j = ba + d = r_j fa + (1 - r_j) ba."""
     fa = att[j] * f[j]
     ba = att[j + 1] * b[j + 1]
-    f[j + 1] = (1.0 + r) * fa - r * ba
-    b[j] = r * fa + (1.0 - r) * ba
+    d = refl[j] * (fa - ba)
+    f[j + 1] = fa + d
+    b[j] = ba + d
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,14 +118,15 @@ def lip_volume_velocity(f, b, tp):
 # hs..hs+hu-1 the supraglottal tract's. A half-step (whose junctions are independent,
 # W6) then runs over unit-stride rows with a compile-time trip count, so the compiler
 # proves that the rows do not overlap and keeps the junction updates in vector registers.
-# Lanes without a junction (the odd junction past each tract's last section pair, and
-# the lanes past hs + hu) have zero coefficients.
+# A junction (W4, :func:`_scatter`'s form) loads two waves and three coefficients
+# (a, a', r) and stores two waves. Lanes without a junction (the odd junction past each
+# tract's last section pair, and the lanes past hs + hu) have r = 0, and the lanes past
+# hs + hu also a = 0.
 SOA_R = L.NMAX
 SOA_FE, SOA_FO, SOA_BE, SOA_BO = 0, SOA_R, 2 * SOA_R, 3 * SOA_R      # f_2i, f_2i+1, b_2i, b_2i+1
 SOA_AE, SOA_AO = 4 * SOA_R, 5 * SOA_R                                # attenuations a_2i, a_2i+1
-SOA_RA, SOA_RAP, SOA_RAM = 6 * SOA_R, 7 * SOA_R, 8 * SOA_R           # r, 1 + r, 1 - r of junction 2i+1
-SOA_RB, SOA_RBP, SOA_RBM = 9 * SOA_R, 10 * SOA_R, 11 * SOA_R         # r, 1 + r, 1 - r of junction 2i
-SOA_SIZE = 12 * SOA_R
+SOA_RA, SOA_RB = 6 * SOA_R, 7 * SOA_R                                # r of junction 2i+1, of junction 2i
+SOA_SIZE = 8 * SOA_R
 
 
 @njit(cache=True, error_model="numpy")
@@ -137,24 +140,17 @@ def _soa_fill(w, f, b, tp, lane0):
         w[SOA_BO + q] = b[2 * i + 1]
         w[SOA_AE + q] = tp[L.TR_ATT + 2 * i]
         w[SOA_AO + q] = tp[L.TR_ATT + 2 * i + 1]
-        r = tp[L.TR_REFL + 2 * i]
-        w[SOA_RB + q] = r
-        w[SOA_RBP + q] = 1.0 + r
-        w[SOA_RBM + q] = 1.0 - r
+        w[SOA_RB + q] = tp[L.TR_REFL + 2 * i]
         if 2 * i + 1 < n - 1:
-            r = tp[L.TR_REFL + 2 * i + 1]
-            w[SOA_RA + q] = r
-            w[SOA_RAP + q] = 1.0 + r
-            w[SOA_RAM + q] = 1.0 - r
+            w[SOA_RA + q] = tp[L.TR_REFL + 2 * i + 1]
 
 
 @njit(cache=True, error_model="numpy")
 def tracts_soa(f_sub, b_sub, sub, f_sup, b_sup, sup):
     """The struct-of-arrays buffer of both tracts from their waves and parameters.
 
-    ``1 + r`` and ``1 - r`` are the values :func:`_scatter` computes, so stepping the
-    buffer (:func:`soa_half_step_odd`, :func:`soa_half_step_even`) is bit for bit
-    :func:`tract_step`.
+    Stepping the buffer (:func:`soa_half_step_odd`, :func:`soa_half_step_even`) evaluates
+    :func:`_scatter`'s expressions, so it is bit for bit :func:`tract_step`.
     """
     w = np.zeros(SOA_SIZE)
     _soa_fill(w, f_sub, b_sub, sub, 0)
@@ -180,12 +176,12 @@ def tracts_soa_store(w, f_sub, b_sub, ns, f_sup, b_sup, nu):
 
 @njit(inline="always", error_model="numpy")
 def _odd(w, lanes):
-    for i in range(lanes - 1):
+    for i in range(lanes):
         fa = w[SOA_AO + i] * w[SOA_FO + i]
         ba = w[SOA_AE + i + 1] * w[SOA_BE + i + 1]
-        r = w[SOA_RA + i]
-        w[SOA_FE + i + 1] = w[SOA_RAP + i] * fa - r * ba
-        w[SOA_BO + i] = r * fa + w[SOA_RAM + i] * ba
+        d = w[SOA_RA + i] * (fa - ba)
+        w[SOA_FE + i + 1] = fa + d
+        w[SOA_BO + i] = ba + d
 
 
 @njit(inline="always", error_model="numpy")
@@ -193,32 +189,40 @@ def _even(w, lanes):
     for i in range(lanes):
         fa = w[SOA_AE + i] * w[SOA_FE + i]
         ba = w[SOA_AO + i] * w[SOA_BO + i]
-        r = w[SOA_RB + i]
-        w[SOA_FO + i] = w[SOA_RBP + i] * fa - r * ba
-        w[SOA_BE + i] = r * fa + w[SOA_RBM + i] * ba
+        d = w[SOA_RB + i] * (fa - ba)
+        w[SOA_FO + i] = fa + d
+        w[SOA_BE + i] = ba + d
 
 
-#: lanes of the short half-steps (every shipped pair of tracts has at most 42 section pairs)
+#: lanes of the short half-steps: every shipped pair of tracts has at most 42 section
+#: pairs (38 subglottal sections and at most 46 supraglottal ones). LLVM vectorises the
+#: half-steps 4 wide with two vectors per iteration, so a trip count that is not a multiple
+#: of 8 leaves its last lanes scalar (44 lanes: 40 in vectors and 4 scalar, slower than 48;
+#: numba does not run LLVM's SLP vectoriser, which could pack a 4-lane tail)
 SOA_SHORT = 48
 
 
 @njit(cache=True, error_model="numpy")
 def soa_half_step_odd(w, short):
     """Junctions 1, 3, ..., N-3 of both tracts (the first half-step, W4, W6), over
-    :data:`SOA_SHORT` lanes if ``short`` (hs + hu <= SOA_SHORT) else all. The lane past a
-    tract's last odd junction writes 0 into that tract's b_N and the next lane's f_1:
-    both are set by the boundary conditions afterwards (W5a-c). The trip counts are
-    compile-time constants (so the loop is vectorised without run-time overlap checks)."""
+    :data:`SOA_SHORT` lanes if ``short`` (hs + hu <= SOA_SHORT) else all but the last.
+    The lane of a tract's last section pair (no junction: r = 0) writes a_N f_N into the
+    next lane's f_1 and a_1 b_1 of the next lane into that tract's b_N: both are set by the
+    boundary conditions afterwards (W5a-c); past the tracts' last lane (a = 0) it writes 0,
+    or a_N f_N of the supraglottal tract into the unused lane hs + hu of f_2i (read only
+    times its zero attenuation). The trip counts are compile-time constants (so the loop is
+    vectorised without run-time overlap checks); the short one is a multiple of 8, so that
+    no lane is left to a scalar remainder loop."""
     if short:
         _odd(w, SOA_SHORT)
     else:
-        _odd(w, SOA_R)
+        _odd(w, SOA_R - 1)
 
 
 @njit(cache=True, error_model="numpy")
 def soa_half_step_even(w, short):
     """Junctions 0, 2, ..., N-2 of both tracts (the second half-step, W4, W6); lanes as
-    :func:`soa_half_step_odd`."""
+    :func:`soa_half_step_odd` (all of them when not short)."""
     if short:
         _even(w, SOA_SHORT)
     else:

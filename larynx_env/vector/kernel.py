@@ -63,15 +63,16 @@ def _soa_params(tp, idx, n):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _half_step(f, b, att, refl, j0, n):
-    """Junctions j0, j0 + 2, ... of a tract for every env of a block (W4), env-minor arrays."""
+    """Junctions j0, j0 + 2, ... of a tract for every env of a block (W4, the expressions of
+    :func:`larynx_env.physics.tract._scatter`), env-minor arrays."""
     m = f.shape[1]
     for j in range(j0, n - 1, 2):
         for e in range(m):                     # independent lanes: vectorised across envs
-            r = refl[j, e]
             fa = att[j, e] * f[j, e]
             ba = att[j + 1, e] * b[j + 1, e]
-            f[j + 1, e] = (1.0 + r) * fa - r * ba
-            b[j, e] = r * fa + (1.0 - r) * ba
+            d = refl[j, e] * (fa - ba)
+            f[j + 1, e] = fa + d
+            b[j, e] = ba + d
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -83,13 +84,12 @@ def _half_step_shared(f, b, att, refl, j0, n):
         r = refl[j]
         a0 = att[j]
         a1 = att[j + 1]
-        rp = 1.0 + r
-        rm = 1.0 - r
         for e in range(m):
             fa = a0 * f[j, e]
             ba = a1 * b[j + 1, e]
-            f[j + 1, e] = rp * fa - r * ba
-            b[j, e] = r * fa + rm * ba
+            d = r * (fa - ba)
+            f[j + 1, e] = fa + d
+            b[j, e] = ba + d
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
