@@ -119,14 +119,18 @@ def lip_volume_velocity(f, b, tp):
 # W6) then runs over unit-stride rows with a compile-time trip count, so the compiler
 # proves that the rows do not overlap and keeps the junction updates in vector registers.
 # A junction (W4, :func:`_scatter`'s form) loads two waves and three coefficients
-# (a, a', r) and stores two waves. Lanes without a junction (the odd junction past each
+# (a, a', r) and stores two waves; the first half-step's a' = a_2i+2 has a row of its own
+# (a_2i shifted by one lane), so that of its loads only b_2i+2 is misaligned. Lanes without a junction (the odd junction past each
 # tract's last section pair, and the lanes past hs + hu) have r = 0, and the lanes past
 # hs + hu also a = 0.
-SOA_R = L.NMAX
-SOA_FE, SOA_FO, SOA_BE, SOA_BO = 0, SOA_R, 2 * SOA_R, 3 * SOA_R      # f_2i, f_2i+1, b_2i, b_2i+1
-SOA_AE, SOA_AO = 4 * SOA_R, 5 * SOA_R                                # attenuations a_2i, a_2i+1
-SOA_RA, SOA_RB = 6 * SOA_R, 7 * SOA_R                                # r of junction 2i+1, of junction 2i
-SOA_SIZE = 8 * SOA_R
+SOA_R = L.NMAX + 4                                                  # lanes per row (a multiple of 4)
+# The f_2i row starts 3 lanes into its row: the first half-step stores f_2i+2 from lane
+# i (lanes 1, 5, 9, ...) at 32-byte boundaries, so its stores are aligned vectors and
+# the misaligned access is the second half-step's load instead
+SOA_FE, SOA_FO, SOA_BE, SOA_BO = 3, SOA_R, 2 * SOA_R, 3 * SOA_R      # f_2i, f_2i+1, b_2i, b_2i+1
+SOA_AE, SOA_AO, SOA_AX = 4 * SOA_R, 5 * SOA_R, 6 * SOA_R             # attenuations a_2i, a_2i+1, a_2i+2
+SOA_RA, SOA_RB = 7 * SOA_R, 8 * SOA_R                                # r of junction 2i+1, of junction 2i
+SOA_SIZE = 9 * SOA_R
 
 
 @njit(cache=True, error_model="numpy")
@@ -143,6 +147,8 @@ def _soa_fill(w, f, b, tp, lane0):
         w[SOA_RB + q] = tp[L.TR_REFL + 2 * i]
         if 2 * i + 1 < n - 1:
             w[SOA_RA + q] = tp[L.TR_REFL + 2 * i + 1]
+        if q > 0:
+            w[SOA_AX + q - 1] = w[SOA_AE + q]
 
 
 @njit(cache=True, error_model="numpy")
@@ -178,7 +184,7 @@ def tracts_soa_store(w, f_sub, b_sub, ns, f_sup, b_sup, nu):
 def _odd(w, lanes):
     for i in range(lanes):
         fa = w[SOA_AO + i] * w[SOA_FO + i]
-        ba = w[SOA_AE + i + 1] * w[SOA_BE + i + 1]
+        ba = w[SOA_AX + i] * w[SOA_BE + i + 1]
         d = w[SOA_RA + i] * (fa - ba)
         w[SOA_FE + i + 1] = fa + d
         w[SOA_BO + i] = ba + d
@@ -216,7 +222,7 @@ def soa_half_step_odd(w, short):
     if short:
         _odd(w, SOA_SHORT)
     else:
-        _odd(w, SOA_R - 1)
+        _odd(w, L.NMAX - 1)
 
 
 @njit(cache=True, error_model="numpy")
@@ -226,7 +232,7 @@ def soa_half_step_even(w, short):
     if short:
         _even(w, SOA_SHORT)
     else:
-        _even(w, SOA_R)
+        _even(w, L.NMAX)
 
 
 @njit(cache=True, error_model="numpy")
