@@ -71,8 +71,9 @@ OPS = {
     "flow":      dict(fp=20, div=1, sqrt=1, exp=0, trig=0, calls=1, note="F3-F6"),
     "noise":     dict(fp=12, div=0, sqrt=0, exp=0, trig=0, calls=1, chain_fp=2,
                       note="N1-N4; the AR(2) recursion is a chain of a multiply and an add per sample"),
-    "tracts":    dict(fp=80 * 8 + 16, div=0, sqrt=0, exp=0, trig=0, calls=1, vector=4,
-                      note="80 junctions x (6 mul + 2 add) in 4-wide vectors, boundaries"),
+    "tracts":    dict(fp=80 * 6 + 16, div=0, sqrt=0, exp=0, trig=0, calls=1, vector=4,
+                      note="80 junctions x (3 mul + 3 add, one-multiplier form) in 4-wide vectors, "
+                           "boundaries"),
     "record":    dict(fp=0, div=0, sqrt=0, exp=0, trig=0, calls=1, stores=16,
                       note="16 scalar stores, at the measured store throughput"),
     "check":     dict(fp=9, div=0, sqrt=0, exp=0, trig=0, calls=1, note="sum + 3 compares"),

@@ -113,16 +113,16 @@ def lip_volume_velocity(f, b, tp):
 
 # --- struct-of-arrays form of both tracts (what the single-env kernel steps) -------------
 # One flat float64 buffer holds the waves of both tracts split by section parity, and
-# the junction coefficients of the two half-steps, in rows of NMAX lanes at constant
+# the junction coefficients of the two half-steps, in rows of SOA_R lanes at constant
 # offsets: lanes 0..hs-1 are the subglottal tract's section pairs (2i, 2i+1), lanes
 # hs..hs+hu-1 the supraglottal tract's. A half-step (whose junctions are independent,
 # W6) then runs over unit-stride rows with a compile-time trip count, so the compiler
 # proves that the rows do not overlap and keeps the junction updates in vector registers.
 # A junction (W4, :func:`_scatter`'s form) loads two waves and three coefficients
-# (a, a', r) and stores two waves; the first half-step's a' = a_2i+2 has a row of its own
-# (a_2i shifted by one lane), so that of its loads only b_2i+2 is misaligned. Lanes without a junction (the odd junction past each
-# tract's last section pair, and the lanes past hs + hu) have r = 0, and the lanes past
-# hs + hu also a = 0.
+# (a, a', r) and stores two waves; the first half-step's a' = a_2i+2 has a row of its
+# own (a_2i shifted by one lane), so that of its loads only b_2i+2 is misaligned. Lanes
+# without a junction (the odd junction past each tract's last section pair, and the
+# lanes past hs + hu) have r = 0, and the lanes past hs + hu also a = 0.
 SOA_R = L.NMAX + 4                                                  # lanes per row (a multiple of 4)
 # The f_2i row starts 3 lanes into its row: the first half-step stores f_2i+2 from lane
 # i (lanes 1, 5, 9, ...) at 32-byte boundaries, so its stores are aligned vectors and
