@@ -112,10 +112,10 @@ def _intraglottal_pressures_pre(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, p
     # the area quotients do not depend on the pressures: the divisions run while the
     # pressures are still being computed (off the sample-to-sample dependency chain)
     dp = ps - pe
+    if a_l >= a_u:                       # one division: a_u / (an (1 - ke)) and a_u^2 / (a_l an (1 - ke))
+        inv = 1.0 / ((1.0 - ke) * an * a_l)
+        return ps - dp * (a_u * a_l * inv), ps - dp * (a_u * a_u * inv)
     q = 1.0 / (1.0 - ke)                                                          # p_kd = dp q
-    if a_l >= a_u:
-        ru = q * (a_u / an)
-        return ps - dp * ru, ps - dp * (ru * a_u / a_l)
     zd = min(t, max(0.0, (ad - a_l) * t / (a_u - a_l)))
     if zd > tl:
         pl = ps - dp * (q * (ad * ad / (a_l * an)))
