@@ -1,8 +1,8 @@
-# Larynx/LoudnessTarget-v0: Reach a target far-field SPL (dB at ``spl_distance``) with the lung pressure as 6th action.
+# Larynx/LoudnessTarget-v1: Reach a target far-field SPL (dB at ``spl_distance``) with the lung pressure as 6th action.
 # Defaults of the code, written by scripts/env_tables.py --write-configs.
 # Load with larynx_env.envs.make_from_config(path); training configs reuse env_id and
 # the env: and task: sections (and add train:). Unknown keys raise an error naming them.
-env_id: Larynx/LoudnessTarget-v0
+env_id: Larynx/LoudnessTarget-v1
 env:   # EnvConfig fields (gymnasium.make keyword arguments)
   control_period: 0.01   # s per env step (0.01 s = 441 samples)
   episode_length: 0.5   # s until truncation (null: the task's default)
@@ -26,7 +26,7 @@ env:   # EnvConfig fields (gymnasium.make keyword arguments)
 task:   # task options (the task's Config fields)
   initial_activation: [0.5, 0.5, 0.0, 0.2, 0.3]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   initial_lung_pressure: 1400.0   # Pa, lung pressure of the warm-up and reset
-  error_features: false   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_features: true   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
   spl_range: [70.0, 95.0]   # dB (far field), target SPL drawn uniformly
   tol_db: 0.5   # dB of full loudness reward
   margin_db: 4.0   # dB beyond tol_db where 'loudness' falls to 0.1

@@ -44,6 +44,8 @@ DEFAULT_STEPS = {
 VERSIONS = {name: {0: {}} for name in DEFAULT_STEPS}
 #: v1: ``time_to_switch`` reads 2 s ("no switch ahead") in the last segment and after it
 VERSIONS["VoicingGesture"][1] = {"final_no_switch": True}
+#: v1: the observation also holds the signed SPL error ``spl_error`` (dB; task option ``error_features``)
+VERSIONS["LoudnessTarget"][1] = {"error_features": True}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"

@@ -36,6 +36,7 @@ import gymnasium as gym  # noqa: E402
 
 import larynx_env.envs as E  # noqa: E402
 from larynx_env.envs import features as F  # noqa: E402
+from larynx_env.envs.tasks.base import ERROR_FEATURES  # noqa: E402
 from larynx_env.envs.config import EnvConfig  # noqa: E402
 from larynx_env.registration import VERSIONS, env_id  # noqa: E402
 
@@ -181,14 +182,25 @@ def action_table() -> str:
 def feature_table() -> str:
     """Every observation feature with unit, range, meaning and the envs observing it."""
     users: dict[str, list] = {}
+    errors = {e.feature.name for e in ERROR_FEATURES.values()}
+    extra = []                                  # the error entries (option error_features) some version observes
     for name in E.TASKS:
-        for f in _make(name).features:
+        latest = _make(name).features
+        for f in latest:
             users.setdefault(f.name, []).append(name)
+        for v in sorted(VERSIONS[name]):
+            eid = env_id(name, v)
+            for f in _make(eid).features:
+                if f.name not in {g.name for g in latest}:
+                    users.setdefault(f.name, []).append(eid.split("/", 1)[1])
+                if f.name in errors and f not in extra:
+                    extra.append(f)
     phon = [n for n, c in E.TASKS.items() if c.phonation]
     order = list(F.PHONATION_FEATURES) + [f for f in F.POSTURE_FEATURES if f.name in ("x02", "y02")]
     order += list(F.ACTIVATION_FEATURES) + [F.LUNG_FEATURE]
     for cls in E.TASKS.values():
         order += [f for f in cls.target_features if f.name not in {g.name for g in order}]
+    order += [f for f in extra if f.name not in {g.name for g in order}]
     rows = ["| feature | unit | range | meaning | observed by |", "|---|---|---|---|---|"]
     for f in order:
         who = users.get(f.name, [])
@@ -204,11 +216,14 @@ def feature_table() -> str:
 
 
 def observation_order() -> str:
+    """Each task's observation names; versions with the same names share a line."""
     rows = []
     for name in E.TASKS:
-        env = _make(name)
-        rows.append(f"- {_ids(name)} ({len(env.observation_names)}): "
-                    + ", ".join(f"`{n}`" for n in env.observation_names))
+        groups: dict[tuple, list] = {}
+        for v in sorted(VERSIONS[name]):
+            groups.setdefault(_make(env_id(name, v)).observation_names, []).append(f"`{env_id(name, v)}`")
+        for names, ids in groups.items():
+            rows.append(f"- {', '.join(ids)} ({len(names)}): " + ", ".join(f"`{n}`" for n in names))
     return "\n".join(rows)
 
 

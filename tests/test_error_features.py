@@ -132,3 +132,43 @@ def test_default_off_unchanged(eid):
         return out
     for a, b in zip(episode(), episode(task_options={"error_features": False})):
         assert np.array_equal(a, b)
+
+
+# ---------------------------------------------------------------------- LoudnessTarget-v1
+def test_loudness_target_v1_is_v0_with_the_spl_error():
+    """v1 = v0 plus spl_error (the last entry): every other entry, reward and info of v0 bit for bit."""
+    from larynx_env import registration as R
+    assert R.env_id("LoudnessTarget") == "Larynx/LoudnessTarget-v1"
+    assert make_task("LoudnessTarget-v1").config.error_features is True
+    assert make_task("LoudnessTarget-v0").config.error_features is False
+
+    def episode(eid):
+        env = make(eid)
+        obs, info = env.reset(seed=9)
+        rng = np.random.default_rng(2)
+        out = [(obs, 0.0, info)]
+        for _ in range(20):
+            obs, r, _, _, info = env.step(rng.uniform(0, 1, env.action_space.shape).astype(np.float32))
+            out.append((obs, r, info))
+        return env, out
+    e0, s0 = episode("Larynx/LoudnessTarget-v0")
+    e1, s1 = episode("Larynx/LoudnessTarget-v1")
+    assert e1.unwrapped.observation_names == e0.unwrapped.observation_names + ("spl_error",)
+    for (o0, r0, i0), (o1, r1, i1) in zip(s0, s1):
+        assert o1[:-1].tobytes() == o0.tobytes() and r1 == r0
+        assert o1[-1] == np.float32(min(max(i1["spl"] - i1["target_spl"], -40.0), 40.0) if i1["spl"] > 0 else -40.0)
+        assert {k: v for k, v in i1.items() if k != "spl_error"} == i0
+
+
+def test_loudness_target_v1_vector_env():
+    from test_vector import same
+    from larynx_env.vector import LarynxVectorEnv
+    eid = "Larynx/LoudnessTarget-v1"
+    made = gym.make_vec(eid, 2, vectorization_mode="vector_entry_point")
+    assert isinstance(made, LarynxVectorEnv) and made.envs[0].task.config.error_features is True
+    sync = gym.vector.SyncVectorEnv([lambda: make(eid) for _ in range(2)])
+    same(made.reset(seed=4), sync.reset(seed=4), "reset")
+    rng = np.random.default_rng(3)
+    for t in range(55):                                  # past the 50-step episode: an autoreset too
+        a = rng.uniform(0, 1, made.action_space.shape).astype(np.float32)
+        same(made.step(a), sync.step(a), f"step {t}")

@@ -104,6 +104,8 @@ ended raises ``gymnasium.error.ResetNeeded``; after ``close``,
 * VoicingGesture-v1: ``time_to_switch`` reads 2 s (no switch ahead) in the schedule's
   final segment and after it; VoicingGesture-v0 stays registered unchanged (the task's
   version history has the reason).
+* LoudnessTarget-v1: the observation also holds the signed SPL error ``spl_error``
+  (task option ``error_features``); LoudnessTarget-v0 stays registered unchanged.
 """
 from __future__ import annotations
 
