@@ -4,7 +4,7 @@
   posture map (activations -> strain, VP distance) by a table look-up refined with
   Gauss-Newton steps on :func:`larynx_env.posture`, then trims the command on the
   observed errors.
-* :class:`VoicingScheduleAgent` (``schedule``) for VoicingGesture (v0 and v1): follows the
+* :class:`VoicingScheduleAgent` (``schedule``) for VoicingGesture (v0, v1 and v2): follows the
   voiced/voiceless schedule with adduction and abduction commands switched ahead of each
   boundary.
 
@@ -149,7 +149,7 @@ class PostureInverseAgent(Agent):
 
 
 class VoicingScheduleAgent(Agent):
-    """Schedule follower for VoicingGesture-v0 and -v1: adduct for the vowels, abduct for /h/, ahead of time.
+    """Schedule follower for VoicingGesture-v0, -v1 and -v2: adduct for the vowels, abduct for /h/, ahead of time.
 
     The agent reads the observed target (``target_voiced``) and the time to the next
     boundary (``time_to_switch``) and commands
@@ -161,9 +161,9 @@ class VoicingScheduleAgent(Agent):
     once ``time_to_switch`` falls below ``lead_on`` (before a vowel: oscillation needs
     time to build up) or ``lead_off`` (before an /h/: the folds need time to part),
     except after the last boundary of the schedule (counted from the task's
-    ``n_syllables``), where the last target holds. On -v1 ``time_to_switch`` reads 2 s in
-    the final segment, so the count changes nothing there; on -v0 it is what keeps the
-    agent from switching at the schedule's last edge.
+    ``n_syllables``), where the last target holds. On -v1 ``time_to_switch`` reads 2 s
+    (-v2: 0.5 s) in the final segment, so the count changes nothing there; on -v0 it is
+    what keeps the agent from switching at the schedule's last edge.
 
     Tuning (seeds 1000-1019, 10 episodes per setting, vowel /ɑ/, 0.8 kPa; by mean return):
     levels from the task's documented thresholds (voiced for LCA = IA >= 0.45, apart for

@@ -1,8 +1,8 @@
-# Larynx/VoicingGesture-v1: Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
+# Larynx/VoicingGesture-v2: Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
 # Defaults of the code, written by scripts/env_tables.py --write-configs.
 # Load with larynx_env.envs.make_from_config(path); training configs reuse env_id and
 # the env: and task: sections (and add train:). Unknown keys raise an error naming them.
-env_id: Larynx/VoicingGesture-v1
+env_id: Larynx/VoicingGesture-v2
 env:   # EnvConfig fields (gymnasium.make keyword arguments)
   control_period: 0.01   # s per env step (0.01 s = 441 samples)
   episode_length: 1.2   # s until truncation (null: the task's default)
@@ -31,6 +31,7 @@ task:   # task options (the task's Config fields)
   n_syllables: 3   # number of /h/ + vowel pairs
   jitter: 0.3   # relative jitter of each segment duration
   final_no_switch: true   # time_to_switch = 2 s in the last segment and after (true in -v1)
+  max_time_to_switch: 0.5   # s, cap of time_to_switch and its reading with no switch ahead (0.5 in -v2)
   weights:   # reward = sum of weight * term (terms in [0, 1])
     voicing_match: 0.8   # voicing strength follows the voiced/voiceless schedule
     abduction: 0.2   # glottis open (A_g,min >= 5 mm^2) in the voiceless segments

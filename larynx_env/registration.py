@@ -44,6 +44,8 @@ DEFAULT_STEPS = {
 VERSIONS = {name: {0: {}} for name in DEFAULT_STEPS}
 #: v1: ``time_to_switch`` reads 2 s ("no switch ahead") in the last segment and after it
 VERSIONS["VoicingGesture"][1] = {"final_no_switch": True}
+#: v2: ``time_to_switch`` capped at 0.5 s, its reading when no switch lies ahead (v1: 2 s)
+VERSIONS["VoicingGesture"][2] = {"final_no_switch": True, "max_time_to_switch": 0.5}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"

@@ -93,6 +93,7 @@ TASK_COMMENTS = {
     "n_syllables": "number of /h/ + vowel pairs",
     "jitter": "relative jitter of each segment duration",
     "final_no_switch": "time_to_switch = 2 s in the last segment and after (true in -v1)",
+    "max_time_to_switch": "s, cap of time_to_switch and its reading with no switch ahead (0.5 in -v2)",
     "residual_range": "residual strength of the paralysed side's RLN muscles, drawn uniformly",
     "dc_success": "mL/s of DC flow below which a step can succeed",
     "effort_free": "healthy-side mean squared activation not penalised",

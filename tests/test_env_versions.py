@@ -1,8 +1,10 @@
-"""Env versions: VoicingGesture-v1 next to an unchanged v0, the version table of the registry,
-and the users of env ids (benchmark, evaluation, pretrained agents) with a -v1 id.
+"""Env versions: VoicingGesture-v2 and -v1 next to an unchanged v0, the version table of the
+registry, and the users of env ids (benchmark, evaluation, pretrained agents) with -v1/-v2 ids.
 
 * v0's ``time_to_switch`` still counts down to the schedule's last edge and reads 0 after
   it; v1's reads 2 s in the final segment and after; everything else is v0's bit for bit.
+* v2's ``time_to_switch`` is v1's capped at 0.5 s (0.5 s in the final segment); everything
+  else is v1's bit for bit.
 * ``gymnasium.make`` (plain and ``"larynx_env:"`` forms), task options on top of the
   version's, the batched vector env (``make_vec`` vector entry point and
   ``LarynxVectorEnv``) against the single env.
@@ -21,7 +23,7 @@ from larynx_env import registration as R
 from larynx_env.envs import TASKS, make_task
 from larynx_env.vector import LarynxVectorEnv
 
-V0, V1 = "Larynx/VoicingGesture-v0", "Larynx/VoicingGesture-v1"
+V0, V1, V2 = "Larynx/VoicingGesture-v0", "Larynx/VoicingGesture-v1", "Larynx/VoicingGesture-v2"
 
 
 def make(eid, **kw):
@@ -54,14 +56,17 @@ def episode(eid, seed=5, **kw):
 
 # ---------------------------------------------------------------------- registry
 def test_version_table():
-    assert V0 in R.ENV_IDS and V1 in R.ENV_IDS and V0 in gym.registry and V1 in gym.registry
+    assert all(v in R.ENV_IDS and v in gym.registry for v in (V0, V1, V2))
     assert R.ENV_IDS == larynx_env.ENV_IDS
-    assert len(R.LATEST_IDS) == len(TASKS) and V1 in R.LATEST_IDS and V0 not in R.LATEST_IDS
-    assert R.env_id("VoicingGesture") == V1 and R.env_id("VoicingGesture", 0) == V0
+    assert len(R.LATEST_IDS) == len(TASKS) and V2 in R.LATEST_IDS and V0 not in R.LATEST_IDS
+    assert V1 not in R.LATEST_IDS
+    assert R.env_id("VoicingGesture") == V2 and R.env_id("VoicingGesture", 0) == V0
+    assert R.env_id("VoicingGesture", 1) == V1
     assert R.env_id("PitchTarget") == "Larynx/PitchTarget-v0"
     assert R.task_of(V1) == R.task_of(V0) == R.task_of("VoicingGesture-v1") == "VoicingGesture"
     assert R.split_versioned(V1) == ("VoicingGesture", 1) and R.split_versioned("PitchTarget") == ("PitchTarget", None)
-    assert gym.spec(V1).max_episode_steps == gym.spec(V0).max_episode_steps == 120
+    assert gym.spec(V2).max_episode_steps == gym.spec(V1).max_episode_steps == gym.spec(V0).max_episode_steps == 120
+    assert gym.spec(V2).vector_entry_point == gym.spec(V0).vector_entry_point
     assert gym.spec(V1).vector_entry_point == gym.spec(V0).vector_entry_point
     with pytest.raises(ValueError, match="version"):
         R.env_id("VoicingGesture", 7)
@@ -81,6 +86,12 @@ def test_task_options_of_a_version():
     assert make(V1, task_options={"final_no_switch": False}).unwrapped.task.config.final_no_switch is False
     with pytest.raises(ValueError, match="final_no_switch"):
         make(V1, task_options={"final_no_switch": "yes"})
+    assert make_task("VoicingGesture-v1").config.max_time_to_switch == 2.0
+    v2 = make_task("VoicingGesture-v2").config
+    assert v2.final_no_switch is True and v2.max_time_to_switch == 0.5
+    for bad in (0.0, -1.0, 2.5, float("nan")):
+        with pytest.raises(ValueError, match="max_time_to_switch"):
+            make(V2, task_options={"max_time_to_switch": bad})
 
 
 def test_module_prefix_form():
@@ -113,6 +124,30 @@ def test_time_to_switch_v0_counts_to_the_last_edge_v1_reads_no_switch():
     assert r0.tobytes() == r1.tobytes()
 
 
+def test_time_to_switch_v2_is_v1_capped_at_half_a_second():
+    o1, r1, t1, edges1, names = episode(V1)
+    o2, r2, t2, edges2, _ = episode(V2)
+    assert np.array_equal(edges1, edges2) and np.array_equal(t1, t2)
+    i = names.index("time_to_switch")
+    final = t1 >= edges1[-2] - 1e-12
+    assert np.all(o2[final, i] == np.float32(0.5))
+    # the countdown before the final segment (segments last at most 0.325 s) is v1's
+    assert np.all(o1[~final, i] <= 0.325 + 1e-6)
+    assert o1[~final].tobytes() == o2[~final].tobytes()
+    keep = [k for k in range(len(names)) if k != i]
+    assert o1[:, keep].tobytes() == o2[:, keep].tobytes()
+    assert r1.tobytes() == r2.tobytes()
+    env = make(V2)
+    assert env.observation_space.contains(o2[0]) and env.observation_space.contains(o2[-1])
+
+
+def test_time_to_switch_cap_saturates_a_longer_countdown():
+    task = make_task("VoicingGesture-v2", jitter=0.0, vowel_duration=1.0)
+    task.draw_targets(np.random.default_rng(0), None)
+    assert task.current_targets(0.2) == {"target_voiced": 1.0, "time_to_switch": 0.5}     # 0.95 s ahead
+    assert task.current_targets(0.9) == {"target_voiced": 1.0, "time_to_switch": pytest.approx(0.25)}
+
+
 def test_time_to_switch_v0_values_are_the_schedule():
     """v0's targets are the schedule's as before the version table (a fixed schedule, no jitter)."""
     task = make_task("VoicingGesture", jitter=0.0)
@@ -141,15 +176,17 @@ def test_checkers_pass_on_v1():
     sb3_check(env.unwrapped, warn=False)
 
 
-def test_vector_envs_equal_the_single_env_on_v1():
+@pytest.mark.parametrize("eid, no_switch", [(V1, 2.0), (V2, 0.5)])
+def test_vector_envs_equal_the_single_env_on_v1_v2(eid, no_switch):
     """make_vec's vector entry point and LarynxVectorEnv give the single env's steps, final segment included."""
     from test_vector import same
     n, steps = 2, 125                               # past the 120-step episode: an autoreset too
-    made = gym.make_vec(V1, n, vectorization_mode="vector_entry_point")
-    assert isinstance(made, LarynxVectorEnv) and made.env_id == V1
+    made = gym.make_vec(eid, n, vectorization_mode="vector_entry_point")
+    assert isinstance(made, LarynxVectorEnv) and made.env_id == eid
     assert made.envs[0].task.config.final_no_switch is True
-    direct = LarynxVectorEnv(V1, n)
-    sync = gym.vector.SyncVectorEnv([lambda: gym.make(V1) for _ in range(n)])
+    assert made.envs[0].task.config.max_time_to_switch == no_switch
+    direct = LarynxVectorEnv(eid, n)
+    sync = gym.vector.SyncVectorEnv([lambda: make(eid) for _ in range(n)])
     res = [v.reset(seed=11) for v in (made, direct, sync)]
     same(res[0], res[2], "reset")
     same(res[1], res[2], "reset")
@@ -161,7 +198,7 @@ def test_vector_envs_equal_the_single_env_on_v1():
         out = [v.step(a) for v in (made, direct, sync)]
         same(out[0], out[2], f"step {t}")
         same(out[1], out[2], f"step {t}")
-        seen_final |= bool(np.any(out[2][0][:, i] == 2.0))
+        seen_final |= bool(np.any(out[2][0][:, i] == np.float32(no_switch)))
     assert seen_final
     for v in (made, direct, sync):
         v.close()
@@ -171,7 +208,7 @@ def test_vector_envs_equal_the_single_env_on_v1():
 def test_schedule_reference_works_on_both_versions():
     from agents.evaluation import evaluate
     from agents.scripted import make_agent
-    for eid in (V0, V1):
+    for eid in (V0, V1, V2):
         env = make(eid)
         s, _ = evaluate(env, make_agent("schedule", env), episodes=2, seed=1000)
         assert s["success_rate"] == 1.0 and s["return"] > 90.0, (eid, s)
@@ -180,21 +217,21 @@ def test_schedule_reference_works_on_both_versions():
 
 def test_benchmark_uses_the_latest_version(tmp_path):
     from agents import benchmark as B
-    assert B.env_id("VoicingGesture") == V1 and B.task_id("VoicingGesture") == "VoicingGesture-v1"
-    assert B.run_dir(tmp_path, "VoicingGesture", "ppo", 0) == tmp_path / "runs" / "VoicingGesture-v1" / "ppo-seed0"
+    assert B.env_id("VoicingGesture") == V2 and B.task_id("VoicingGesture") == "VoicingGesture-v2"
+    assert B.run_dir(tmp_path, "VoicingGesture", "ppo", 0) == tmp_path / "runs" / "VoicingGesture-v2" / "ppo-seed0"
     assert B.run_dir(tmp_path, "PitchTarget", "ppo", 1) == tmp_path / "runs" / "PitchTarget-v0" / "ppo-seed1"
     assert B.parse_task(V1) == B.parse_task("VoicingGesture-v0") == B.parse_task("voicing_gesture") == "VoicingGesture"
     cfg = B.scaled_config("VoicingGesture", "ppo", 0, 0.01)
-    assert cfg["env_id"] == V1 and cfg["env"] == {"action_mode": "delta", "max_delta": 0.2}
+    assert cfg["env_id"] == V2 and cfg["env"] == {"action_mode": "delta", "max_delta": 0.2}
     env = B.make_task_env("VoicingGesture", B.evaluation_config(cfg))
-    assert env.spec.id == V1 and env.unwrapped.cfg.action_mode == "delta"
+    assert env.spec.id == V2 and env.unwrapped.cfg.action_mode == "delta"
     env.close()
 
 
 def test_benchmark_refuses_a_config_of_an_older_version(tmp_path, monkeypatch):
     from agents import benchmark as B
     src = (B.CONFIG_DIR / "voicing_gesture_ppo.yaml").read_text()
-    (tmp_path / "voicing_gesture_ppo.yaml").write_text(src.replace(f"env_id: {V1}", f"env_id: {V0}"))
+    (tmp_path / "voicing_gesture_ppo.yaml").write_text(src.replace(f"env_id: {V2}", f"env_id: {V1}"))
     monkeypatch.setattr(B, "CONFIG_DIR", tmp_path)
     with pytest.raises(ValueError, match="latest version"):
         B.plan(["VoicingGesture"], seeds=1, budget_scale=0.01)
@@ -207,8 +244,9 @@ def test_evaluate_resolves_task_names_to_the_latest_version():
                                                   Path(__file__).resolve().parents[1] / "scripts" / "evaluate.py")
     ev = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ev)
-    assert ev.resolve_env_id("VoicingGesture") == V1
-    assert ev.resolve_env_id("Larynx/VoicingGesture") == V1
+    assert ev.resolve_env_id("VoicingGesture") == V2
+    assert ev.resolve_env_id("Larynx/VoicingGesture") == V2
+    assert ev.resolve_env_id("VoicingGesture-v1") == V1
     assert ev.resolve_env_id("VoicingGesture-v0") == V0 and ev.resolve_env_id(V0) == V0
     assert ev.resolve_env_id("PitchTarget") == "Larynx/PitchTarget-v0"
     with pytest.raises(ValueError, match="unknown"):

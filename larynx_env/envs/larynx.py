@@ -102,6 +102,8 @@ ended raises ``gymnasium.error.ResetNeeded``; after ``close``,
 * VoicingGesture-v1: ``time_to_switch`` reads 2 s (no switch ahead) in the schedule's
   final segment and after it; VoicingGesture-v0 stays registered unchanged (the task's
   version history has the reason).
+* VoicingGesture-v2: ``time_to_switch`` is capped at 0.5 s, its reading when no switch
+  lies ahead (v1: 2 s); v0 and v1 stay registered unchanged.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Larynx/VoicingGesture-v0 and -v1: voice and devoice on a schedule (the /hi-hi-hi/ gesture)."""
+"""Larynx/VoicingGesture-v0, -v1 and -v2: voice and devoice on a schedule (the /hi-hi-hi/ gesture)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -10,7 +10,8 @@ from ..rewards import tolerance
 from .base import RewardTerm, Task
 from .common import check_number, effort
 
-#: upper bound of ``time_to_switch`` (s); v1 reports it when no switch lies ahead
+#: upper bound of ``time_to_switch`` (s): its observation bound and the default of the
+#: ``max_time_to_switch`` option (v0, v1); v1 reports it when no switch lies ahead
 MAX_TIME_TO_SWITCH = 2.0
 
 
@@ -27,7 +28,8 @@ class VoicingGestureTask(Task):
     (``final_no_switch`` false) it counts down to the schedule's last edge in the final
     vowel, although the target holds after it, and reads 0 after that edge; in -v1
     (``final_no_switch`` true) it reads 2 s, "no switch ahead", from the start of the final
-    segment on.
+    segment on. ``max_time_to_switch`` (2 s in v0 and v1, 0.5 s in -v2) caps the countdown
+    and is the value read when no switch lies ahead.
 
     At 0.8 kPa with CT/TA = 0.1/0.2 the folds vibrate for LCA = IA ≥ 0.45 and stay
     apart (A_g,min > 20 mm², voicing 0) for LCA = IA ≤ 0.4, so the task is a timed
@@ -50,6 +52,14 @@ class VoicingGestureTask(Task):
       true). A PPO agent on v0 devoiced in anticipation of that non-existent switch (return
       95.8, voicing error 5.8 %, but 46 % success at the last step). Dynamics, rewards and
       the other observations are v0's.
+    * v2: ``time_to_switch`` is capped at 0.5 s (task option ``max_time_to_switch``: 0.5),
+      the value it reads when no switch lies ahead (v1: 2 s). Segments last at most
+      0.325 s with the default durations and jitter, so the countdown itself is unchanged
+      and 0.5 s still means "no switch ahead"; only the final segment's reading changes.
+      With 2 s, the final segment dominated the running observation normalisation of
+      training (std of ``time_to_switch`` about 0.77 s), so that the 10 ms that decide a
+      switch's timing were 0.013 normalised units; with 0.5 s about 4.5 times more. Dynamics,
+      rewards and the other observations are v1's.
     """
 
     name = "VoicingGesture"
@@ -58,7 +68,8 @@ class VoicingGestureTask(Task):
     target_features = (
         Feature("target_voiced", "-", 0.0, 1.0, "1 when the schedule asks for voice"),
         Feature("time_to_switch", "s", 0.0, MAX_TIME_TO_SWITCH,
-                "time until the target changes (v0: until the schedule's last edge; v1: 2 s in the last segment)"),
+                "time until the target changes (v0: until the schedule's last edge; v1: 2 s in the last "
+                "segment; v2: at most 0.5 s, 0.5 s in the last segment)"),
     )
 
     @dataclass
@@ -70,6 +81,7 @@ class VoicingGestureTask(Task):
         n_syllables: int = 3
         jitter: float = 0.3
         final_no_switch: bool = False   # True (v1): time_to_switch = 2 s in the last segment and after
+        max_time_to_switch: float = MAX_TIME_TO_SWITCH   # s, cap of time_to_switch (v2: 0.5)
 
     @classmethod
     def reward_terms(cls):
@@ -91,6 +103,8 @@ class VoicingGestureTask(Task):
         if not isinstance(c.final_no_switch, (bool, np.bool_)):
             raise ValueError(f"final_no_switch: expected true or false, got {c.final_no_switch!r}")
         c.final_no_switch = bool(c.final_no_switch)
+        c.max_time_to_switch = check_number("max_time_to_switch", c.max_time_to_switch, 0.0, MAX_TIME_TO_SWITCH,
+                                            lo_open=True)
 
     def draw_targets(self, rng, env):
         c = self.config
@@ -107,13 +121,14 @@ class VoicingGestureTask(Task):
     def current_targets(self, t):
         k = int(np.searchsorted(self._edges, t, side="right")) - 1
         last = len(self._voiced) - 1
-        if self.config.final_no_switch and k >= last:      # v1: the last target holds, no switch ahead
-            return {"target_voiced": float(self._voiced[-1]), "time_to_switch": MAX_TIME_TO_SWITCH}
+        cap = self.config.max_time_to_switch
+        if self.config.final_no_switch and k >= last:      # v1, v2: the last target holds, no switch ahead
+            return {"target_voiced": float(self._voiced[-1]), "time_to_switch": float(cap)}
         if k > last:
             return {"target_voiced": float(self._voiced[-1]), "time_to_switch": 0.0}
         k = max(k, 0)
         return {"target_voiced": float(self._voiced[k]),
-                "time_to_switch": float(min(MAX_TIME_TO_SWITCH, self._edges[k + 1] - t))}
+                "time_to_switch": float(min(cap, self._edges[k + 1] - t))}
 
     @staticmethod
     def is_voiced(feats) -> bool:
