@@ -2,14 +2,17 @@
 # scripts/benchmark.py trains it with seeds 0, 1, 2 (train.seed is set per run) and scales
 # total_timesteps, eval_freq and checkpoint_freq by --budget-scale.
 # v2, not v1: v1's time_to_switch reads 2 s in the final segment, which made its std over
-# training about 0.77 s, so that under the running observation normalisation the 10 ms
+# training about 0.78 s, so that under the running observation normalisation the 10 ms
 # that decide a switch's timing were 0.013 normalised units; the v1 agents switched 1-3
 # steps early or late on both sides of every boundary. v2 caps it at 0.5 s. Seed 0 of this
 # recipe, 50 held-out episodes (seeds 1000000-1000049): v1 voicing error 9.2 %, success
 # 100 %, return 93.9 (the pretrained v1 agent); v2 voicing error 2.4 %, success 100 %,
 # return 99.5 (837 s on the shared 2-core machine). The schedule reference: 3.1 %, 100 %.
-# Also tried on v1 (seed 0, same held-out episodes): max_delta 0.5 instead of 0.2:
-# voicing error 9.6 %, success 100 %, return 91.7 (985 s on the shared machine).
+# Also tried (seed 0, same held-out episodes, seconds on the shared machine): v1 with
+# max_delta 0.5 instead of 0.2: voicing error 9.6 %, success 100 %, return 91.7 (985 s);
+# v2 with 720k steps: voicing error 1.6 %, success 100 %, return 100.4 (2103 s; twice
+# this budget, within the benchmark's 15 min on 2 cores): the next step if the bar rises.
+# (The schedule reference with lead_on 0.10 s instead of 0.09 s has 0.5 %, return 99.2.)
 # v1, not v0: v0's time_to_switch counts down to the schedule's last edge, where the target
 # does not change, and a trained agent devoiced ahead of that non-existent switch (46 %
 # success at the last step). Delta actions (at most 0.2 per step) are the training recipe

@@ -57,7 +57,7 @@ class VoicingGestureTask(Task):
       0.325 s with the default durations and jitter, so the countdown itself is unchanged
       and 0.5 s still means "no switch ahead"; only the final segment's reading changes.
       With 2 s, the final segment dominated the running observation normalisation of
-      training (std of ``time_to_switch`` about 0.77 s), so that the 10 ms that decide a
+      training (std of ``time_to_switch`` about 0.78 s), so that the 10 ms that decide a
       switch's timing were 0.013 normalised units; with 0.5 s about 4.5 times more. Dynamics,
       rewards and the other observations are v1's.
     """
