@@ -8,10 +8,13 @@
 # recipe, 50 held-out episodes (seeds 1000000-1000049): v1 voicing error 9.2 %, success
 # 100 %, return 93.9 (the pretrained v1 agent); v2 voicing error 2.4 %, success 100 %,
 # return 99.5 (837 s on the shared 2-core machine). The schedule reference: 3.1 %, 100 %.
+# All three benchmark seeds of v2 (scripts/benchmark.py, 2026-12-18): voicing error 2.4 /
+# 1.0 / 2.7 % (mean 2.0 %, SD 0.9), success 100 % each, return 99.5 / 101.2 / 100.0.
 # Also tried (seed 0, same held-out episodes, seconds on the shared machine): v1 with
 # max_delta 0.5 instead of 0.2: voicing error 9.6 %, success 100 %, return 91.7 (985 s);
 # v2 with 720k steps: voicing error 1.6 %, success 100 %, return 100.4 (2103 s; twice
-# this budget, within the benchmark's 15 min on 2 cores): the next step if the bar rises.
+# this budget, within the benchmark's 15 min on 2 cores): the next step if the bar rises;
+# v2 with gamma 0.99: voicing error 2.6 %, success 100 %, return 99.9 (978 s).
 # (The schedule reference with lead_on 0.10 s instead of 0.09 s has 0.5 %, return 99.2.)
 # v1, not v0: v0's time_to_switch counts down to the schedule's last edge, where the target
 # does not change, and a trained agent devoiced ahead of that non-existent switch (46 %
