@@ -46,6 +46,8 @@ VERSIONS = {name: {0: {}} for name in DEFAULT_STEPS}
 VERSIONS["VoicingGesture"][1] = {"final_no_switch": True}
 #: v1: the observation also holds the signed SPL error ``spl_error`` (dB; task option ``error_features``)
 VERSIONS["LoudnessTarget"][1] = {"error_features": True}
+#: v2: ``time_to_switch`` capped at 0.5 s, its reading when no switch lies ahead (v1: 2 s)
+VERSIONS["VoicingGesture"][2] = {"final_no_switch": True, "max_time_to_switch": 0.5}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"

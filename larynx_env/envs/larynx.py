@@ -106,6 +106,8 @@ ended raises ``gymnasium.error.ResetNeeded``; after ``close``,
   version history has the reason).
 * LoudnessTarget-v1: the observation also holds the signed SPL error ``spl_error``
   (task option ``error_features``); LoudnessTarget-v0 stays registered unchanged.
+* VoicingGesture-v2: ``time_to_switch`` is capped at 0.5 s, its reading when no switch
+  lies ahead (v1: 2 s); v0 and v1 stay registered unchanged.
 """
 from __future__ import annotations
 
