@@ -172,13 +172,17 @@ class VoicingScheduleAgent(Agent):
     matched on 85 % of the steps; PCA 0.3 did not help, 84.9); a second (leads 0.06 / 0.09
     / 0.12 s, adduction 0.7 / 0.85 / 1.0, PCA 0) chose the defaults ``lead_on`` =
     ``lead_off`` = 0.09 s, ``adduction`` 0.7, ``pca`` 0: return 97.7, voicing matched on
-    97 % of the steps (no lead: about 60 %).
+    97 % of the steps (no lead: about 60 %). A third grid, at the control period's
+    resolution (``lead_on`` 0.09 / 0.10 / 0.11 / 0.12 s × ``lead_off`` 0.08 / 0.09 / 0.10 /
+    0.11 s, 20 episodes on VoicingGesture-v2), moved ``lead_on`` to 0.10 s: voicing error
+    0.88 %, return 99.24 (0.09 / 0.09 s: 2.96 %, 97.65; 0.11 / 0.09 s: 2.92 %; 0.10 /
+    0.10 s: 1.21 %). Most misses left are one step of late voicing at a vowel's onset.
     """
 
     name = "schedule"
 
     def __init__(self, env, adduction: float = 0.7, abduction: float = 0.0, pca: float = 0.0,
-                 ct: float = 0.1, ta: float = 0.2, lead_on: float = 0.09, lead_off: float = 0.09):
+                 ct: float = 0.1, ta: float = 0.2, lead_on: float = 0.10, lead_off: float = 0.09):
         super().__init__(env)
         self.n_edges = 2 * int(env.unwrapped.task.config.n_syllables)   # boundaries after t = 0
         self.voiced_cmd = np.array([adduction, adduction, 0.0, ct, ta], dtype=np.float32)
