@@ -1,6 +1,6 @@
 """Non-learned references for the tasks the feedback controller does not address.
 
-* :class:`PostureInverseAgent` (``inverse``) for Posture-v0: inverts the steady-state
+* :class:`PostureInverseAgent` (``inverse``) for Posture (v0 and v1): inverts the steady-state
   posture map (activations -> strain, VP distance) by a table look-up refined with
   Gauss-Newton steps on :func:`larynx_env.posture`, then trims the command on the
   observed errors.

@@ -44,6 +44,8 @@ DEFAULT_STEPS = {
 VERSIONS = {name: {0: {}} for name in DEFAULT_STEPS}
 #: v1: ``time_to_switch`` reads 2 s ("no switch ahead") in the last segment and after it
 VERSIONS["VoicingGesture"][1] = {"final_no_switch": True}
+#: v1: the signed strain and VP-distance errors (``strain_error``, ``vp_distance_error``) observed
+VERSIONS["Posture"][1] = {"error_features": True}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"

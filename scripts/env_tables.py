@@ -204,11 +204,15 @@ def feature_table() -> str:
 
 
 def observation_order() -> str:
+    """One row per observation layout: the versions of a task that observe the same features share it."""
     rows = []
     for name in E.TASKS:
-        env = _make(name)
-        rows.append(f"- {_ids(name)} ({len(env.observation_names)}): "
-                    + ", ".join(f"`{n}`" for n in env.observation_names))
+        layouts = {}                        # observation names -> the versions with them
+        for v in sorted(VERSIONS[name]):
+            layouts.setdefault(_make(env_id(name, v)).observation_names, []).append(env_id(name, v))
+        for names, ids in layouts.items():
+            rows.append(f"- {', '.join(f'`{i}`' for i in ids)} ({len(names)}): "
+                        + ", ".join(f"`{n}`" for n in names))
     return "\n".join(rows)
 
 

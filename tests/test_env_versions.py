@@ -1,8 +1,10 @@
-"""Env versions: VoicingGesture-v1 next to an unchanged v0, the version table of the registry,
-and the users of env ids (benchmark, evaluation, pretrained agents) with a -v1 id.
+"""Env versions: VoicingGesture-v1 and Posture-v1 next to unchanged v0s, the version table of the
+registry, and the users of env ids (benchmark, evaluation, pretrained agents) with a -v1 id.
 
 * v0's ``time_to_switch`` still counts down to the schedule's last edge and reads 0 after
   it; v1's reads 2 s in the final segment and after; everything else is v0's bit for bit.
+* Posture-v1 observes v0's features and then the signed errors ``strain_error`` and
+  ``vp_distance_error``; everything else (v0's entries, rewards, info) is v0's bit for bit.
 * ``gymnasium.make`` (plain and ``"larynx_env:"`` forms), task options on top of the
   version's, the batched vector env (``make_vec`` vector entry point and
   ``LarynxVectorEnv``) against the single env.
@@ -226,3 +228,69 @@ def test_pretrained_directory_of_a_v1_id(tmp_path, monkeypatch):
     monkeypatch.setattr(P, "PRETRAINED_DIR", tmp_path)
     assert P.pretrained_path(V1) == d and P.pretrained_path("VoicingGesture-v1") == d
     assert P.available_pretrained() == ["VoicingGesture-v1"]
+
+
+# ---------------------------------------------------------------------- Posture-v1: error features
+P0, P1 = "Larynx/Posture-v0", "Larynx/Posture-v1"
+
+
+def posture_episode(eid, seed=3):
+    """Observations, rewards and infos of one seeded Posture episode under a fixed action sequence."""
+    env = make(eid)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(0)
+    obs_l, rew_l, info_l = [obs], [], []
+    while True:
+        obs, r, term, trunc, info = env.step(rng.uniform(0, 1, 5).astype(np.float32))
+        obs_l.append(obs)
+        rew_l.append(r)
+        info_l.append(info)
+        if term or trunc:
+            break
+    names = env.unwrapped.observation_names
+    env.close()
+    return np.array(obs_l), np.array(rew_l), info_l, names
+
+
+def test_posture_v1_is_v0_with_the_errors_observed():
+    assert P1 in R.ENV_IDS and P1 in gym.registry and R.env_id("Posture") == P1 and R.env_id("Posture", 0) == P0
+    assert gym.spec(P1).max_episode_steps == gym.spec(P0).max_episode_steps == 50
+    assert make_task("Posture-v1").config.error_features is True
+    assert make_task("Posture-v0").config.error_features is False
+    o0, r0, i0, n0 = posture_episode(P0)
+    o1, r1, i1, n1 = posture_episode(P1)
+    assert n1 == n0 + ("strain_error", "vp_distance_error")
+    assert o1[:, :len(n0)].tobytes() == o0.tobytes() and r1.tobytes() == r0.tobytes()
+    s, v = n1.index("strain_error"), n1.index("vp_distance_error")
+    ts, tv, st, vp = (n1.index(k) for k in ("target_strain", "target_vp_distance", "strain", "vp_distance"))
+    # the errors are measured - target of the same step (float32 observation of float64 values)
+    assert np.allclose(o1[:, s], o1[:, st].astype(np.float64) - o1[:, ts], atol=1e-4)
+    assert np.allclose(o1[:, v], o1[:, vp].astype(np.float64) - o1[:, tv], atol=1e-4)
+    assert np.max(np.abs(o1[:, s])) > 1.0             # the episode is not at its target throughout
+    for a, b in zip(i0, i1):
+        assert {k: a[k] for k in a} == {k: b[k] for k in a}
+        assert b["strain_error"] == pytest.approx(b["strain"] - b["target_strain"])
+
+
+def test_vector_env_equals_the_single_env_on_posture_v1():
+    from test_vector import same
+    n = 2
+    made = gym.make_vec(P1, n, vectorization_mode="vector_entry_point")
+    assert isinstance(made, LarynxVectorEnv) and made.envs[0].task.config.error_features is True
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(P1) for _ in range(n)])
+    same(made.reset(seed=4), sync.reset(seed=4), "reset")
+    rng = np.random.default_rng(1)
+    for t in range(55):                                 # past the 50-step episode: an autoreset too
+        a = rng.uniform(0, 1, made.action_space.shape).astype(np.float32)
+        same(made.step(a), sync.step(a), f"step {t}")
+    made.close()
+    sync.close()
+
+
+def test_inverse_reference_acts_on_posture_v1():
+    from agents.evaluation import evaluate
+    from agents.scripted import make_agent
+    env = make(P1)
+    s, _ = evaluate(env, make_agent("inverse", env), episodes=2, seed=1000)
+    assert s["success_rate"] == 1.0 and s["strain_error_pct"] < 0.2, s
+    env.close()

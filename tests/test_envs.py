@@ -60,14 +60,15 @@ def rollout(env, seed, n_steps=None, action_seed=None):
 
 # ---------------------------------------------------------------------- registration, API
 def test_all_tasks_registered():
-    assert len(IDS) == 9
+    assert len(IDS) == 10
     for eid in IDS:
         assert eid in gym.registry
     tasks = ("Posture", "PitchTarget", "LoudnessTarget", "PitchLoudness", "PitchContour", "Hyperfunction",
              "VoicingGesture", "ParalysisCompensation")
-    assert set(IDS) == {f"Larynx/{n}-v0" for n in tasks} | {"Larynx/VoicingGesture-v1"}
-    assert set(larynx_env.registration.LATEST_IDS) == ({f"Larynx/{n}-v0" for n in tasks if n != "VoicingGesture"}
-                                                       | {"Larynx/VoicingGesture-v1"})
+    v1 = {"Larynx/VoicingGesture-v1", "Larynx/Posture-v1"}
+    assert set(IDS) == {f"Larynx/{n}-v0" for n in tasks} | v1
+    assert set(larynx_env.registration.LATEST_IDS) == ({f"Larynx/{n}-v0" for n in tasks
+                                                        if n not in ("VoicingGesture", "Posture")} | v1)
 
 
 @pytest.mark.parametrize("env_id", IDS)

@@ -1,4 +1,4 @@
-"""Larynx/Posture-v0: reach a target vocal-process distance and strain (posture model only)."""
+"""Larynx/Posture-v0, -v1: reach a target vocal-process distance and strain (posture model only)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -27,7 +27,10 @@ class PostureTask(Task):
     | effort | −0.05 | mean squared activation of the five muscles |
 
     Success: both errors within tolerance. Observation: strain, vp_distance, a_pgo, x02,
-    y02, the activations, ``target_strain`` and ``target_vp_distance`` (%).
+    y02, the activations, ``target_strain`` and ``target_vp_distance`` (%); in v1 (task
+    option ``error_features``) also the signed errors ``strain_error`` = strain −
+    target_strain and ``vp_distance_error`` = vp_distance − target_vp_distance
+    (percentage points).
 
     The margins and the sigmoid are options (defaults as above) so that a training recipe
     can sharpen the reward near the target (``configs/benchmark/posture_ppo.yaml``); the
@@ -37,6 +40,10 @@ class PostureTask(Task):
 
     * v0: initial version (larynx-env 0.1.0); options ``strain_margin``, ``vp_margin`` and
       ``sigmoid`` added in 0.2.0 (defaults unchanged).
+    * v1: v0 with ``error_features=True``: the strain and VP-distance errors observed after
+      the targets (14 entries instead of 12); dynamics, rewards and success as v0. An MLP
+      policy after observation normalisation resolves the small difference of two large
+      inputs (strain, target_strain) poorly and stopped short of the target on v0.
     """
 
     name = "Posture"
