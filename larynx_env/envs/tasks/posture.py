@@ -41,9 +41,7 @@ class PostureTask(Task):
     * v0: initial version (larynx-env 0.1.0); options ``strain_margin``, ``vp_margin`` and
       ``sigmoid`` added in 0.2.0 (defaults unchanged).
     * v1: v0 with ``error_features=True``: the strain and VP-distance errors observed after
-      the targets (14 entries instead of 12); dynamics, rewards and success as v0. An MLP
-      policy after observation normalisation resolves the small difference of two large
-      inputs (strain, target_strain) poorly and stopped short of the target on v0.
+      the targets (14 entries instead of 12); dynamics, rewards and success as v0.
     """
 
     name = "Posture"
