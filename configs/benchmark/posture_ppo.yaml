@@ -14,8 +14,8 @@
 # Posture-v1 (the same task with the signed errors strain_error and vp_distance_error
 # observed), this shaping, 500k, seed 0: 90 %; 0.48 / 1.05 %. With also: 1M steps 88 %
 # (0.36 / 1.81 %); margins 6 / 24 % 84 % (0.78 / 1.27 %); log_std_init 0.0 94 % (0.38 /
-# 1.38 %); max_delta 0.1 (this config) 96 %; 0.32 / 1.05 %. On v0, net_arch [256, 256]
-# 88 % (0.45 / 1.15 %). The failures of every recipe are mostly the rare high-strain
+# 1.38 %); max_delta 0.1 (this config) 96 %; 0.32 / 1.05 % (seed 1: 98 %; 0.28 / 0.75 %);
+# max_delta 0.1 with log_std_init 0.0 88 %. On v0, net_arch [256, 256] 88 % (0.45 / 1.15 %). The failures of every recipe are mostly the rare high-strain
 # targets (strain > 17 %, 3 % of the target distribution), which need CT 0.5-0.9 with
 # the adductors: the agents keep CT below about 0.5 and stop 1-5 % of strain short.
 env_id: Larynx/Posture-v1
