@@ -1,8 +1,8 @@
-# Larynx/Posture-v0: Reach a posture drawn per episode (no phonation: fast, for quick RL tests).
+# Larynx/Posture-v1: Reach a posture drawn per episode (no phonation: fast, for quick RL tests).
 # Defaults of the code, written by scripts/env_tables.py --write-configs.
 # Load with larynx_env.envs.make_from_config(path); training configs reuse env_id and
 # the env: and task: sections (and add train:). Unknown keys raise an error naming them.
-env_id: Larynx/Posture-v0
+env_id: Larynx/Posture-v1
 env:   # EnvConfig fields (gymnasium.make keyword arguments)
   control_period: 0.01   # s per env step (0.01 s = 441 samples)
   episode_length: 0.5   # s until truncation (null: the task's default)
@@ -25,7 +25,7 @@ env:   # EnvConfig fields (gymnasium.make keyword arguments)
   clinical_info: false   # info["clinical"] (Praat measures, doses, RFF) at episode end (slow)
 task:   # task options (the task's Config fields)
   initial_activation: [0.2, 0.2, 0.1, 0.2, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
-  error_features: false   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_features: true   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
   strain_tol: 1.0   # % strain of full reward
   vp_tol: 5.0   # % VP distance of full reward
   strain_margin: 10.0

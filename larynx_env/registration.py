@@ -48,6 +48,8 @@ VERSIONS["VoicingGesture"][1] = {"final_no_switch": True}
 VERSIONS["LoudnessTarget"][1] = {"error_features": True}
 #: v2: ``time_to_switch`` capped at 0.5 s, its reading when no switch lies ahead (v1: 2 s)
 VERSIONS["VoicingGesture"][2] = {"final_no_switch": True, "max_time_to_switch": 0.5}
+#: v1: the signed strain and VP-distance errors (``strain_error``, ``vp_distance_error``) observed
+VERSIONS["Posture"][1] = {"error_features": True}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"
