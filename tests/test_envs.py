@@ -60,17 +60,16 @@ def rollout(env, seed, n_steps=None, action_seed=None):
 
 # ---------------------------------------------------------------------- registration, API
 def test_all_tasks_registered():
-    assert len(IDS) == 12
+    assert len(IDS) == 13
     for eid in IDS:
         assert eid in gym.registry
     tasks = ("Posture", "PitchTarget", "LoudnessTarget", "PitchLoudness", "PitchContour", "Hyperfunction",
              "VoicingGesture", "ParalysisCompensation")
-    later = {"Larynx/VoicingGesture-v1", "Larynx/VoicingGesture-v2", "Larynx/LoudnessTarget-v1", "Larynx/Posture-v1"}
-    assert set(IDS) == {f"Larynx/{n}-v0" for n in tasks} | later
+    latest = {"Larynx/VoicingGesture-v2", "Larynx/LoudnessTarget-v1", "Larynx/Posture-v1", "Larynx/Hyperfunction-v1"}
+    assert set(IDS) == {f"Larynx/{n}-v0" for n in tasks} | latest | {"Larynx/VoicingGesture-v1"}
     assert set(larynx_env.registration.LATEST_IDS) == ({f"Larynx/{n}-v0" for n in tasks
-                                                        if n not in ("VoicingGesture", "LoudnessTarget", "Posture")}
-                                                       | {"Larynx/VoicingGesture-v2", "Larynx/LoudnessTarget-v1",
-                                                          "Larynx/Posture-v1"})
+                                                        if n not in ("VoicingGesture", "LoudnessTarget", "Posture",
+                                                                     "Hyperfunction")} | latest)
 
 
 @pytest.mark.parametrize("env_id", IDS)

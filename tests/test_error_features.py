@@ -134,13 +134,25 @@ def test_default_off_unchanged(eid):
         assert np.array_equal(a, b)
 
 
-# ---------------------------------------------------------------------- LoudnessTarget-v1
-def test_loudness_target_v1_is_v0_with_the_spl_error():
-    """v1 = v0 plus spl_error (the last entry): every other entry, reward and info of v0 bit for bit."""
+# ---------------------------------------------------------------------- LoudnessTarget-v1, Hyperfunction-v1
+V1_ERRORS = {"LoudnessTarget": ("spl_error",), "Hyperfunction": ("f0_error", "spl_error")}
+
+
+def _expected_errors(info):
+    f0 = (min(max(12.0 * np.log2(info["f0"] / info["target_f0"]), -24.0), 24.0) if info.get("f0", 0) > 0 else -24.0) \
+        if "target_f0" in info else None
+    spl = min(max(info["spl"] - info["target_spl"], -40.0), 40.0) if info["spl"] > 0 else -40.0
+    return {"f0_error": f0, "spl_error": spl}
+
+
+@pytest.mark.parametrize("task", sorted(V1_ERRORS))
+def test_v1_is_v0_with_the_errors(task):
+    """v1 = v0 plus the signed errors (the last entries): every other entry, reward and info of v0 bit for bit."""
     from larynx_env import registration as R
-    assert R.env_id("LoudnessTarget") == "Larynx/LoudnessTarget-v1"
-    assert make_task("LoudnessTarget-v1").config.error_features is True
-    assert make_task("LoudnessTarget-v0").config.error_features is False
+    names = V1_ERRORS[task]
+    assert R.env_id(task) == f"Larynx/{task}-v1"
+    assert make_task(f"{task}-v1").config.error_features is True
+    assert make_task(f"{task}-v0").config.error_features is False
 
     def episode(eid):
         env = make(eid)
@@ -151,19 +163,23 @@ def test_loudness_target_v1_is_v0_with_the_spl_error():
             obs, r, _, _, info = env.step(rng.uniform(0, 1, env.action_space.shape).astype(np.float32))
             out.append((obs, r, info))
         return env, out
-    e0, s0 = episode("Larynx/LoudnessTarget-v0")
-    e1, s1 = episode("Larynx/LoudnessTarget-v1")
-    assert e1.unwrapped.observation_names == e0.unwrapped.observation_names + ("spl_error",)
+    e0, s0 = episode(f"Larynx/{task}-v0")
+    e1, s1 = episode(f"Larynx/{task}-v1")
+    k = len(names)
+    assert e1.unwrapped.observation_names == e0.unwrapped.observation_names + names
     for (o0, r0, i0), (o1, r1, i1) in zip(s0, s1):
-        assert o1[:-1].tobytes() == o0.tobytes() and r1 == r0
-        assert o1[-1] == np.float32(min(max(i1["spl"] - i1["target_spl"], -40.0), 40.0) if i1["spl"] > 0 else -40.0)
-        assert {k: v for k, v in i1.items() if k != "spl_error"} == i0
+        assert o1[:-k].tobytes() == o0.tobytes() and r1 == r0
+        want = _expected_errors(i1)
+        for j, n in enumerate(names):
+            assert o1[len(o0) + j] == pytest.approx(want[n], abs=1e-5), n
+        assert {key: v for key, v in i1.items() if key not in names} == i0
 
 
-def test_loudness_target_v1_vector_env():
+@pytest.mark.parametrize("task", sorted(V1_ERRORS))
+def test_v1_vector_env(task):
     from test_vector import same
     from larynx_env.vector import LarynxVectorEnv
-    eid = "Larynx/LoudnessTarget-v1"
+    eid = f"Larynx/{task}-v1"
     made = gym.make_vec(eid, 2, vectorization_mode="vector_entry_point")
     assert isinstance(made, LarynxVectorEnv) and made.envs[0].task.config.error_features is True
     sync = gym.vector.SyncVectorEnv([lambda: make(eid) for _ in range(2)])

@@ -1,4 +1,4 @@
-# Benchmark config: PPO on Hyperfunction-v0 (f0 and SPL targets with hyperfunction penalties).
+# Benchmark config: PPO on Hyperfunction-v1 (f0 and SPL targets with hyperfunction penalties).
 # scripts/benchmark.py trains it with seeds 0, 1, 2 (train.seed is set per run) and scales
 # total_timesteps, eval_freq and checkpoint_freq by --budget-scale.
 #
@@ -14,7 +14,11 @@
 # (change proportional to the observed error, what the feedback controller does) is a
 # simple function for it to learn. Evaluations run the same env section (the same task,
 # rewards and episodes as the references, in delta action mode).
-env_id: Larynx/Hyperfunction-v0
+#
+# Hyperfunction-v1 (the signed f0 and SPL errors observed), the recipe otherwise as on v0:
+# seed 0, 400k steps: 100 % / 0.10 st / 0.31 dB, penalty sum 0.077, return 38.58 (v0 seed 0:
+# 98 % / 0.15 st / 0.46 dB, 0.057, 39.34; feedback controller 92 % / 0.37 st / 0.27 dB, 0.083).
+env_id: Larynx/Hyperfunction-v1
 env: {action_mode: delta}
 task: {margin_st: 0.5, margin_db: 1.0}
 train:

@@ -108,6 +108,10 @@ ended raises ``gymnasium.error.ResetNeeded``; after ``close``,
   (task option ``error_features``); LoudnessTarget-v0 stays registered unchanged.
 * VoicingGesture-v2: ``time_to_switch`` is capped at 0.5 s, its reading when no switch
   lies ahead (v1: 2 s); v0 and v1 stay registered unchanged.
+* Posture-v1: the observation also holds the signed errors ``strain_error`` and
+  ``vp_distance_error`` (task option ``error_features``); Posture-v0 stays registered unchanged.
+* Hyperfunction-v1: the observation also holds the signed errors ``f0_error`` and
+  ``spl_error`` (task option ``error_features``); Hyperfunction-v0 stays registered unchanged.
 """
 from __future__ import annotations
 
