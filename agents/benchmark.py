@@ -670,7 +670,7 @@ def render_markdown(bench: dict, png_dir: str = "benchmarks") -> str:
              "`configs/benchmark/`); non-learned references are deterministic given the episode seeds "
              "(one value). Success: the task's goal met at the last step; errors over the last 5 steps "
              "(voicing error: fraction of steps whose voicing misses the schedule); penalty sum: the weighted sum "
-             "|w|·term of the task's penalty terms (effort, and on Hyperfunction-v0 the hyperfunction terms), "
+             "|w|·term of the task's penalty terms (effort, and on Hyperfunction the hyperfunction terms), "
              "episode mean per step.", "",
              f"Time of the runs in this table: {m['train_seconds_total']:.0f} s of training"
              + (f", {m['run_seconds_total']:.0f} s with their evaluations." if m.get("run_seconds_total") is not None
