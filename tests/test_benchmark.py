@@ -111,10 +111,10 @@ def test_quick_benchmark_end_to_end(tmp_path):
             "--episodes", 3, "--curve-episodes", 1, "--out", out, "--docs", docs, "--progress", "log")
     proc = _run("benchmark.py", *args)
     assert "benchmark: 2 run(s) (0 finished before, 2 to run)" in proc.stdout
-    assert "[Posture-v0 ppo seed 0] start:" in proc.stdout          # the progress mechanism's start line
+    assert "[Posture-v1 ppo seed 0] start:" in proc.stdout          # the progress mechanism's start line
     bench = json.loads((out / "benchmarks.json").read_text())
     assert bench["meta"]["heldout_episodes"] == 3 and bench["meta"]["seeds"] == [0]
-    assert set(bench["tasks"]) == {"Larynx/Posture-v0", "Larynx/PitchTarget-v0"}
+    assert set(bench["tasks"]) == {"Larynx/Posture-v1", "Larynx/PitchTarget-v0"}
     pt = bench["tasks"]["Larynx/PitchTarget-v0"]
     assert set(pt["agents"]) == {"ppo", "random", "constant:I", "feedback"}
     for agent, metrics in pt["agents"].items():
@@ -122,7 +122,7 @@ def test_quick_benchmark_end_to_end(tmp_path):
                     "cocontraction_ct_ta"):
             assert set(metrics[key]) == {"mean", "sd", "n"}, (agent, key)
     assert pt["agents"]["feedback"]["success_rate"]["mean"] > 0.5
-    assert "strain_error_pct" in bench["tasks"]["Larynx/Posture-v0"]["agents"]["inverse"]
+    assert "strain_error_pct" in bench["tasks"]["Larynx/Posture-v1"]["agents"]["inverse"]
     curve = pt["curves"]["ppo"]
     assert len(curve["timesteps"]) >= 1 and len(curve["return_mean"]) == len(curve["timesteps"])
     run = B.run_dir(out, "PitchTarget", "ppo", 0)

@@ -44,7 +44,9 @@ def test_import_larynx_env_registers_every_id_cheaply():
     out = _python("import sys, gymnasium as gym, larynx_env\n"
                   "print(all(i in gym.registry for i in larynx_env.ENV_IDS), len(larynx_env.ENV_IDS),\n"
                   "      'larynx_env.envs.larynx' in sys.modules)")
-    assert out.split() == ["True", "9", "False"]          # registered without importing the env code
+    from larynx_env.registration import VERSIONS
+    n_ids = sum(len(v) for v in VERSIONS.values())
+    assert out.split() == ["True", str(n_ids), "False"]   # registered without importing the env code
 
 
 def test_registry_table_matches_the_tasks():

@@ -18,7 +18,10 @@ from larynx_env.sweep import COLUMNS, build_cases, case_id, repair, scan
 REPO = Path(__file__).resolve().parents[1]
 SWEEP = REPO / "scripts" / "sweep.py"
 GRID = ("--ct", "0.1,0.3", "--ta", "0.2:0.4:0.2", "--ps", "800", "--vowels", "A", "--duration", "0.3")
-LONG_GRID = ("--ct", "0:1:0.05", "--ta", "0:1:0.25", "--ps", "800", "--vowels", "A", "--duration", "0.4")
+#: a grid long enough (seconds of work) that a signal sent once its first rows are written
+#: stops it midway, whatever the simulator's speed
+LONG_GRID = ("--ct", "0:1:0.02", "--ta", "0:1:0.25", "--ps", "800", "--vowels", "A", "--duration", "0.8")
+LONG_CASES = 51 * 5
 HAVE_PROC = Path("/proc/self/stat").exists()
 
 
@@ -109,13 +112,13 @@ def test_killed_sweep_leaves_no_worker_and_counts_its_rows(tmp_path, sig):
         out = err = ""
     _assert_workers_gone(workers)
     rows = _rows(csv_path)
-    assert 0 < len(rows) < 105
+    assert 0 < len(rows) < LONG_CASES
     if sig == signal.SIGKILL:
         assert proc.returncode == -signal.SIGKILL
     else:
         assert proc.returncode == (143 if sig == signal.SIGTERM else 130), out + err
         word = "terminated" if sig == signal.SIGTERM else "interrupted"
-        assert f"{word}: {len(rows)} of 105 case(s) written" in out, out + err
+        assert f"{word}: {len(rows)} of {LONG_CASES} case(s) written" in out, out + err
     # the rerun completes the grid from where it stopped, every row valid
     r = _run(*LONG_GRID, "--workers", "2", "--out", csv_path.parent, "--no-progress", "--max-cases", 2)
     assert "skipped" in r.stdout
