@@ -1,8 +1,8 @@
-# Larynx/ParalysisCompensation-v0: Reach f0 and SPL targets with a unilateral RLN paralysis drawn per episode.
+# Larynx/ParalysisCompensation-v1: Reach f0 and SPL targets with a unilateral RLN paralysis drawn per episode.
 # Defaults of the code, written by scripts/env_tables.py --write-configs.
 # Load with larynx_env.envs.make_from_config(path); training configs reuse env_id and
 # the env: and task: sections (and add train:). Unknown keys raise an error naming them.
-env_id: Larynx/ParalysisCompensation-v0
+env_id: Larynx/ParalysisCompensation-v1
 env:   # EnvConfig fields (gymnasium.make keyword arguments)
   control_period: 0.01   # s per env step (0.01 s = 441 samples)
   episode_length: 0.5   # s until truncation (null: the task's default)
@@ -26,7 +26,7 @@ env:   # EnvConfig fields (gymnasium.make keyword arguments)
 task:   # task options (the task's Config fields)
   initial_activation: [0.5, 0.5, 0.0, 0.2, 0.3]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   initial_lung_pressure: 1400.0   # Pa, lung pressure of the warm-up and reset
-  error_features: false   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_features: true   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
   f0_range: [100.0, 200.0]   # Hz, target f0 drawn log-uniformly
   spl_range: [75.0, 90.0]   # dB (far field), target SPL drawn uniformly
   tol_st: 0.25   # semitones of full pitch reward

@@ -52,6 +52,8 @@ VERSIONS["VoicingGesture"][2] = {"final_no_switch": True, "max_time_to_switch": 
 VERSIONS["Posture"][1] = {"error_features": True}
 #: v1: the signed f0 and SPL errors (``f0_error``, ``spl_error``) observed
 VERSIONS["Hyperfunction"][1] = {"error_features": True}
+#: v1: the signed f0 and SPL errors (``f0_error``, ``spl_error``) observed
+VERSIONS["ParalysisCompensation"][1] = {"error_features": True}
 
 ENTRY_POINT = "larynx_env.envs.larynx:make_registered"
 VECTOR_ENTRY_POINT = "larynx_env.vector.env:make_vector"

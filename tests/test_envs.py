@@ -59,16 +59,18 @@ def rollout(env, seed, n_steps=None, action_seed=None):
 
 # ---------------------------------------------------------------------- registration, API
 def test_all_tasks_registered():
-    assert len(IDS) == 13
+    assert len(IDS) == 14
     for eid in IDS:
         assert eid in gym.registry
     tasks = ("Posture", "PitchTarget", "LoudnessTarget", "PitchLoudness", "PitchContour", "Hyperfunction",
              "VoicingGesture", "ParalysisCompensation")
-    latest = {"Larynx/VoicingGesture-v2", "Larynx/LoudnessTarget-v1", "Larynx/Posture-v1", "Larynx/Hyperfunction-v1"}
+    latest = {"Larynx/VoicingGesture-v2", "Larynx/LoudnessTarget-v1", "Larynx/Posture-v1", "Larynx/Hyperfunction-v1",
+              "Larynx/ParalysisCompensation-v1"}
     assert set(IDS) == {f"Larynx/{n}-v0" for n in tasks} | latest | {"Larynx/VoicingGesture-v1"}
     assert set(larynx_env.registration.LATEST_IDS) == ({f"Larynx/{n}-v0" for n in tasks
                                                         if n not in ("VoicingGesture", "LoudnessTarget", "Posture",
-                                                                     "Hyperfunction")} | latest)
+                                                                     "Hyperfunction", "ParalysisCompensation")}
+                                                       | latest)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -337,6 +339,7 @@ def test_reset_is_cheap_after_the_first(env_id):
     runs one warm-up of its own (0.5 s of the bilateral model), never more.
     """
     from larynx_env.envs import larynx as L
+    L._warmup.cache_clear()                   # the same draws of another version would hit the cache
     env = make(env_id)
     env.reset(seed=0)
     misses = L._warmup.cache_info().misses

@@ -135,7 +135,8 @@ def test_default_off_unchanged(eid):
 
 
 # ---------------------------------------------------------------------- LoudnessTarget-v1, Hyperfunction-v1
-V1_ERRORS = {"LoudnessTarget": ("spl_error",), "Hyperfunction": ("f0_error", "spl_error")}
+V1_ERRORS = {"LoudnessTarget": ("spl_error",), "Hyperfunction": ("f0_error", "spl_error"),
+             "ParalysisCompensation": ("f0_error", "spl_error")}
 
 
 def _expected_errors(info):

@@ -6,9 +6,15 @@
 #
 # The recipe is Hyperfunction-v0's (configs/benchmark/hyperfunction_ppo.yaml), the closest
 # task: delta actions, so that an integral controller is a simple function for the policy
-# to learn. Not yet run (see docs/benchmarks.md).
-env_id: Larynx/ParalysisCompensation-v0
+# to learn.
+#
+# v1 (the signed f0 and SPL errors observed, as on Hyperfunction-v1) with Hyperfunction's
+# training-time goal margins (0.5 st / 1 dB; the task's 1.5 st / 4 dB otherwise); v0 with
+# the task's margins, 3 seeds (2026-12-15): best 96 % / 0.32 st / 0.75 dB (compensation
+# reference 58 % / 0.84 st / 0.65 dB).
+env_id: Larynx/ParalysisCompensation-v1
 env: {action_mode: delta}
+task: {margin_st: 0.5, margin_db: 1.0}
 train:
   algo: ppo
   total_timesteps: 400000

@@ -112,6 +112,8 @@ ended raises ``gymnasium.error.ResetNeeded``; after ``close``,
   ``vp_distance_error`` (task option ``error_features``); Posture-v0 stays registered unchanged.
 * Hyperfunction-v1: the observation also holds the signed errors ``f0_error`` and
   ``spl_error`` (task option ``error_features``); Hyperfunction-v0 stays registered unchanged.
+* ParalysisCompensation-v1: the observation also holds ``f0_error`` and ``spl_error``
+  (task option ``error_features``); ParalysisCompensation-v0 stays registered unchanged.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Larynx/ParalysisCompensation-v0: phonate at f0 and SPL targets despite a unilateral
+"""Larynx/ParalysisCompensation-v0 and -v1: phonate at f0 and SPL targets despite a unilateral
 recurrent-laryngeal-nerve paralysis, with closure and without straining the healthy side."""
 from __future__ import annotations
 
@@ -50,6 +50,13 @@ class ParalysisCompensationTask(PitchLoudnessTask):
 
     Targets as PitchLoudness-v0 but f0 100–200 Hz, SPL 75–90 dB. Success: f0 within 1
     semitone, SPL within 2 dB and DC flow below ``dc_success`` (50 mL/s).
+
+    ## Version History
+
+    * v1: the observation also holds the signed errors ``f0_error`` (st) and ``spl_error``
+      (dB) after the targets (task option ``error_features``, true in v1), as in
+      Hyperfunction-v1. Rewards, dynamics and v0's observation entries are unchanged.
+    * v0: initial version (larynx-env 0.2.0).
     """
 
     name = "ParalysisCompensation"
