@@ -20,8 +20,8 @@ SWEEP = REPO / "scripts" / "sweep.py"
 GRID = ("--ct", "0.1,0.3", "--ta", "0.2:0.4:0.2", "--ps", "800", "--vowels", "A", "--duration", "0.3")
 #: a grid long enough (seconds of work) that a signal sent once its first rows are written
 #: stops it midway, whatever the simulator's speed
-LONG_GRID = ("--ct", "0:1:0.02", "--ta", "0:1:0.25", "--ps", "800", "--vowels", "A", "--duration", "0.8")
-LONG_CASES = 51 * 5
+LONG_GRID = ("--ct", "0:1:0.01", "--ta", "0:1:0.25", "--ps", "800", "--vowels", "A", "--duration", "2.0")
+LONG_CASES = 101 * 5
 HAVE_PROC = Path("/proc/self/stat").exists()
 
 
