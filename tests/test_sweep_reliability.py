@@ -71,9 +71,13 @@ def _alive(pid):
 
 def _start_long_sweep(tmp_path):
     out = tmp_path / "out"
+    # SIGINT at its default in the sweep, as in a terminal's foreground: a shell's background job
+    # (e.g. a CI runner started with `&`) inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler, so the signal would do nothing
     proc = subprocess.Popen([sys.executable, str(SWEEP), *LONG_GRID, "--workers", "2", "--out", str(out),
                              "--no-progress"], cwd=REPO, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     csv_path = out / "sweep.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:            # wait until the pool runs and rows arrive
