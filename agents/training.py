@@ -11,7 +11,9 @@ Config
 ------
 A training config has four top-level keys: ``env_id`` (required), ``env`` (``EnvConfig``
 fields), ``task`` (task options) and ``train`` (:data:`TRAIN_KEYS`, defaults filled in by
-:func:`resolve_config`).
+:func:`resolve_config`). ``train.hyperparams`` go to the SB3 algorithm as keyword
+arguments; ``learning_rate`` and ``clip_range`` may be ``"lin_<x>"``, rl-zoo's notation
+for a linear schedule from x at the start of training to 0 at its end.
 
 Run directory
 -------------
@@ -64,6 +66,45 @@ DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "train_pitch_
 
 
 # ----------------------------------------------------------------------------- config
+#: hyperparameters that may be given as a linear schedule, ``"lin_<initial value>"``
+#: (rl-zoo's notation): the value falls linearly from the initial value to 0 over training
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+
+
+def linear_schedule(initial: float):
+    """SB3 schedule falling linearly from ``initial`` (start of training) to 0 (end)."""
+    initial = float(initial)
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def sb3_hyperparams(hyperparams: dict | None) -> dict:
+    """The ``train.hyperparams`` section as SB3 keyword arguments: ``"lin_<x>"`` values of
+    :data:`SCHEDULE_KEYS` become :func:`linear_schedule` (x > 0); other values pass as given.
+
+    Raises ``ValueError`` naming the key for a string that is not ``lin_<positive number>``.
+    """
+    out = dict(hyperparams or {})
+    for key in SCHEDULE_KEYS:
+        v = out.get(key)
+        if not isinstance(v, str):
+            continue
+        x = None
+        if v.startswith("lin_"):
+            try:
+                x = float(v[4:])
+            except ValueError:
+                x = None
+        if x is None or not np.isfinite(x) or x <= 0.0:
+            raise ValueError(f"train.hyperparams.{key}: expected a positive number or 'lin_<positive number>' "
+                             f"(a linear schedule from that value to 0), got {v!r}")
+        out[key] = linear_schedule(x)
+    return out
+
+
 def resolve_config(source=DEFAULT_CONFIG, **overrides) -> dict:
     """Read a training config (YAML path or dict) and fill the defaults of its ``train`` section.
 
@@ -106,6 +147,7 @@ def resolve_config(source=DEFAULT_CONFIG, **overrides) -> dict:
         raise ValueError(f"train.algo: expected ppo or sac, got {train['algo']!r}")
     if train["vec"] not in VEC_MODES:
         raise ValueError(f"train.vec: expected one of {VEC_MODES}, got {train['vec']!r}")
+    sb3_hyperparams(train["hyperparams"])          # raises on a malformed schedule
     for key in ("total_timesteps", "n_envs"):
         v = train[key]
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -276,7 +318,7 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
                                     gamma=tr["hyperparams"].get("gamma", 0.99))
             model = algo_cls(tr["policy"], venv, seed=tr["seed"], device="cpu", verbose=0,
                              tensorboard_log=str(out / "tb"), policy_kwargs=tr["policy_kwargs"] or None,
-                             **tr["hyperparams"])
+                             **sb3_hyperparams(tr["hyperparams"]))
         if isinstance(venv, VecNormalize):
             eval_env = VecNormalize(eval_env, norm_obs=venv.norm_obs, norm_reward=False, training=False)
         done0 = int(model.num_timesteps)

@@ -37,3 +37,4 @@ task:   # task options (the task's Config fields)
     voicing_match: 0.8   # voicing strength follows the voiced/voiceless schedule
     abduction: 0.2   # glottis open (A_g,min >= 5 mm^2) in the voiceless segments
     effort: -0.05   # mean squared activation
+    voicing_decision: 0   # voicing decision (voicing >= 0.5 and f0 > 0) equals the target (0 or 1); weight 0: a training-time shaping term (option weights)

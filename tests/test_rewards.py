@@ -186,6 +186,32 @@ def test_voicing_gesture_adducted_and_abducted():
     assert abd_ab > 0.9 and abd_ad < 0.2
 
 
+def test_voicing_decision_term_is_the_success_flag_and_weighs_nothing_by_default():
+    """``voicing_decision`` is 1 exactly where the step succeeds (decision = target); with
+    its default weight 0 the reward is the other terms' sum, with a weight it adds."""
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(0.0, 1.0, (40, 5)).astype(np.float32)
+    actions[:, :2] = np.repeat([[0.0], [0.7]], 20, axis=0)          # abducted, then adducted
+    runs = {}
+    for w in (None, 0.5):
+        opts = {} if w is None else {"weights": {"voicing_decision": w}}
+        env = gym.make("Larynx/VoicingGesture-v2", task_options=opts)
+        env.reset(seed=5)
+        rows = []
+        for a in actions:
+            _, r, term, trunc, info = env.step(a)
+            rows.append((r, info["reward_terms"], bool(info["success"])))
+        runs[w] = rows
+    decisions = [t["voicing_decision"] for _, t, _ in runs[None]]
+    assert set(decisions) == {0.0, 1.0}                              # both outcomes occur
+    assert decisions == [float(ok) for _, _, ok in runs[None]]
+    for (r0, t0, _), (r1, t1, _) in zip(runs[None], runs[0.5]):
+        assert t0 == t1                                              # same episode, same terms
+        base = 0.8 * t0["voicing_match"] + 0.2 * t0["abduction"] - 0.05 * t0["effort"]
+        assert r0 == pytest.approx(base, rel=1e-12, abs=1e-12)
+        assert r1 == pytest.approx(base + 0.5 * t0["voicing_decision"], rel=1e-12, abs=1e-12)
+
+
 def test_posture_task_closer_posture_higher_reward():
     """Holding the activation that defines the posture target scores (near) full reward; a
     different activation scores less."""

@@ -99,3 +99,17 @@ def test_refuses_checkpoint_without_statistics_or_of_another_env(first_run, tmp_
         train(resolve_config(other), tmp_path / "c", resume=ck, progress="off")
     with pytest.raises(ResumeError, match="no such checkpoint"):
         train(_cfg(), tmp_path / "d", resume=tmp_path / "missing.zip", progress="off")
+
+
+def test_linear_schedules_in_the_hyperparams():
+    """``"lin_<x>"`` learning rates and clip ranges become SB3 schedules falling from x to 0;
+    a malformed one is refused by ``resolve_config``, naming the key."""
+    from agents.training import resolve_config, sb3_hyperparams
+    hp = sb3_hyperparams({"learning_rate": "lin_0.0005", "clip_range": "lin_0.2", "gamma": 0.98})
+    assert hp["gamma"] == 0.98
+    assert hp["learning_rate"](1.0) == pytest.approx(5e-4) and hp["learning_rate"](0.25) == pytest.approx(1.25e-4)
+    assert hp["clip_range"](0.5) == pytest.approx(0.1) and hp["clip_range"](0.0) == 0.0
+    assert sb3_hyperparams({"learning_rate": 3e-4}) == {"learning_rate": 3e-4}
+    for bad in ("lin_", "lin_-1", "cos_0.001", "lin_nan"):
+        with pytest.raises(ValueError, match="train.hyperparams.learning_rate"):
+            resolve_config({"env_id": "Larynx/PitchTarget-v0", "train": {"hyperparams": {"learning_rate": bad}}})

@@ -40,6 +40,11 @@ class VoicingGestureTask(Task):
     | voicing_match | 0.8 | voiced target: the voicing strength (0 when f0 = 0); voiceless: tolerance(voicing, bounds (0, 0.3), margin 0.4) |
     | abduction | 0.2 | voiceless target only: tolerance(A_g,min, at least 5 mm², margin 5 mm²) (an open glottis); 0 in voiced segments |
     | effort | −0.05 | mean squared activation of the five muscles |
+    | voicing_decision | 0 | 1 when the voicing decision (below) equals the target, else 0 |
+
+    ``voicing_decision`` has weight 0 in every registered version: it is reported in
+    ``info["reward_terms"]`` and is there for training recipes that reward the decision
+    itself, which is what the voicing error counts (task option ``weights``).
 
     Success: the voicing decision (voicing ≥ 0.5 and f0 > 0) equals the target.
 
@@ -87,7 +92,9 @@ class VoicingGestureTask(Task):
     def reward_terms(cls):
         return (RewardTerm("voicing_match", 0.8, "voicing strength follows the voiced/voiceless schedule"),
                 RewardTerm("abduction", 0.2, "glottis open (A_g,min >= 5 mm^2) in the voiceless segments"),
-                RewardTerm("effort", -0.05, "mean squared activation"))
+                RewardTerm("effort", -0.05, "mean squared activation"),
+                RewardTerm("voicing_decision", 0.0, "voicing decision (voicing >= 0.5 and f0 > 0) equals the target "
+                           "(0 or 1); weight 0: a training-time shaping term (option weights)"))
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -141,7 +148,9 @@ class VoicingGestureTask(Task):
         else:
             match = tolerance(feats["voicing"] if feats["f0"] > 0 else 0.0, (0.0, 0.3), 0.4)
             abd = tolerance(-feats["ag_min"], (-1e9, -5.0), 5.0)
-        return {"voicing_match": float(match), "abduction": float(abd), "effort": effort(action)}
+        decision = float(self.is_voiced(feats) == (targets["target_voiced"] > 0.5))
+        return {"voicing_match": float(match), "abduction": float(abd), "effort": effort(action),
+                "voicing_decision": decision}
 
     def success(self, feats, targets):
         return self.is_voiced(feats) == (targets["target_voiced"] > 0.5)
