@@ -224,7 +224,10 @@ def test_benchmark_uses_the_latest_version(tmp_path):
     assert B.run_dir(tmp_path, "PitchTarget", "ppo", 1) == tmp_path / "runs" / "PitchTarget-v0" / "ppo-seed1"
     assert B.parse_task(V1) == B.parse_task("VoicingGesture-v0") == B.parse_task("voicing_gesture") == "VoicingGesture"
     cfg = B.scaled_config("VoicingGesture", "ppo", 0, 0.01)
-    assert cfg["env_id"] == V2 and cfg["env"] == {"action_mode": "delta", "max_delta": 0.2}
+    from larynx_env.envs.config import load_yaml
+    own = load_yaml(B.config_path("VoicingGesture", "ppo"))
+    assert cfg["env_id"] == V2 and cfg["env"] == own["env"] and cfg["env"]["action_mode"] == "delta"
+    assert cfg["task"] == own["task"]
     env = B.make_task_env("VoicingGesture", B.evaluation_config(cfg))
     assert env.spec.id == V2 and env.unwrapped.cfg.action_mode == "delta"
     env.close()

@@ -16,17 +16,26 @@
 # this budget, within the benchmark's 15 min on 2 cores): the next step if the bar rises;
 # v2 with gamma 0.99: voicing error 2.6 %, success 100 %, return 99.9 (978 s).
 # (The schedule reference with lead_on 0.10 s instead of 0.09 s has 0.5 %, return 99.2.)
+# 2026-12-18 evening, seed 0, 1 core (torch and numba on 1 thread), the previous recipe
+# (delta 0.2, 360k) as the base: the training-time reward term voicing_decision (1 when the
+# voicing decision equals the target, what the voicing error counts; weight 0 in the
+# registered task) at weight 0.5: 2.15 % (208 s); at 1.0: 2.57 %; 0.5 with 720k steps:
+# 1.22 % (352 s); 0.5 with log_std_init -1.5: 3.55 %; 0.5 with max_delta 0.5 (this
+# config, at 360k): 1.65 % (173 s). Not kept: absolute actions (with or without the
+# term): 63.7 %, the agent never voices; a linear learning-rate decay ("lin_0.0005"):
+# 4.40 %, with the term 5.33 %. Misses left are one-step timing errors at the segment
+# edges, mostly a vowel voiced one step late.
 # v1, not v0: v0's time_to_switch counts down to the schedule's last edge, where the target
 # does not change, and a trained agent devoiced ahead of that non-existent switch (46 %
 # success at the last step). Delta actions (at most 0.2 per step) are the training recipe
 # that reached return 95.8 on v0 (the schedule reference: 97.1); the evaluation runs the
 # same env section.
 env_id: Larynx/VoicingGesture-v2
-env: {action_mode: delta, max_delta: 0.2}
-task: {}
+env: {action_mode: delta, max_delta: 0.5}
+task: {weights: {voicing_decision: 0.5}}
 train:
   algo: ppo
-  total_timesteps: 360000
+  total_timesteps: 720000
   n_envs: 8
   vec: native
   normalize_obs: true
@@ -42,6 +51,6 @@ train:
     gae_lambda: 0.95
     clip_range: 0.2
     ent_coef: 0.0
-  eval_freq: 36000
+  eval_freq: 48000
   eval_episodes: 10
-  checkpoint_freq: 72000
+  checkpoint_freq: 144000
