@@ -4,16 +4,16 @@
 # v2, not v1: v1's time_to_switch reads 2 s in the final segment, which made its std over
 # training about 0.78 s, so that under the running observation normalisation the 10 ms
 # that decide a switch's timing were 0.013 normalised units; the v1 agents switched 1-3
-# steps early or late on both sides of every boundary. v2 caps it at 0.5 s. Seed 0 of this
-# recipe, 50 held-out episodes (seeds 1000000-1000049): v1 voicing error 9.2 %, success
+# steps early or late on both sides of every boundary. v2 caps it at 0.5 s. Seed 0 of the
+# earlier recipe (delta 0.2, 360k steps, the task's own reward), 50 held-out episodes (seeds 1000000-1000049): v1 voicing error 9.2 %, success
 # 100 %, return 93.9 (the pretrained v1 agent); v2 voicing error 2.4 %, success 100 %,
 # return 99.5 (837 s on the shared 2-core machine). The schedule reference: 3.1 %, 100 %.
-# All three benchmark seeds of v2 (scripts/benchmark.py, 2026-12-18): voicing error 2.4 /
+# All three benchmark seeds of v2 with it (scripts/benchmark.py, 2026-12-18): voicing error 2.4 /
 # 1.0 / 2.7 % (mean 2.0 %, SD 0.9), success 100 % each, return 99.5 / 101.2 / 100.0.
 # Also tried (seed 0, same held-out episodes, seconds on the shared machine): v1 with
 # max_delta 0.5 instead of 0.2: voicing error 9.6 %, success 100 %, return 91.7 (985 s);
-# v2 with 720k steps: voicing error 1.6 %, success 100 %, return 100.4 (2103 s; twice
-# this budget, within the benchmark's 15 min on 2 cores): the next step if the bar rises;
+# v2 with 720k steps: voicing error 1.6 %, success 100 %, return 100.4 (2103 s on the
+# loaded machine);
 # v2 with gamma 0.99: voicing error 2.6 %, success 100 %, return 99.9 (978 s).
 # (The schedule reference with lead_on 0.10 s instead of 0.09 s has 0.5 %, return 99.2.)
 # 2026-12-18 evening, seed 0, 1 core (torch and numba on 1 thread), the previous recipe
