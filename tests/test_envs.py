@@ -247,6 +247,10 @@ def test_bad_env_config_names_key(kwargs, key):
     ("Larynx/Posture-v0", {"vp_tol": "wide"}, "vp_tol"),
     ("Larynx/Posture-v0", {"strain_margin": 0}, "strain_margin"),
     ("Larynx/Posture-v0", {"sigmoid": "cubic"}, "sigmoid"),
+    ("Larynx/Posture-v1", {"high_strain_prob": 1.5}, "high_strain_prob"),
+    ("Larynx/Posture-v1", {"high_strain_prob": "often"}, "high_strain_prob"),
+    ("Larynx/Posture-v1", {"high_strain_ct": [0.9, 0.5]}, "high_strain_ct"),
+    ("Larynx/Posture-v1", {"high_strain_ta": [0.0, 1.2]}, "high_strain_ta"),
 ])
 def test_bad_task_options_name_key(env_id, options, key):
     with pytest.raises(ValueError, match=key):
@@ -266,6 +270,48 @@ def test_posture_margin_options():
     t1 = task.terms(feats, targets, a, 0.0)
     assert t1["strain"] == tolerance(3.0, (0.0, 1.0), 3.0, "long_tail") < t0["strain"]
     assert t1["vp_distance"] < t0["vp_distance"]
+
+
+def _posture_draws(options, seeds, monkeypatch):
+    """The target activations drawn (LCA, IA, PCA, CT, TA) and the targets of ``seeds`` resets."""
+    import larynx_env.envs.tasks.posture as P
+    real, drawn = P.posture, []
+    monkeypatch.setattr(P, "posture", lambda a, **kw: (drawn.append(np.array(a, dtype=float)), real(a, **kw))[1])
+    env = make("Larynx/Posture-v1", task_options=options)
+    targets = []
+    for s in seeds:
+        _, info = env.reset(seed=s)
+        targets.append((info["target_strain"], info["target_vp_distance"]))
+    env.close()
+    monkeypatch.setattr(P, "posture", real)
+    return np.array(drawn), np.array(targets)
+
+
+def test_posture_high_strain_oversampling(monkeypatch):
+    """high_strain_prob = 0 (the default) draws the registered task's targets bit for bit (the
+    same activations and targets as without the options); 1 draws every target's CT in
+    high_strain_ct and TA in high_strain_ta (the other muscles uniform), which raises the strain
+    targets; 0.5 mixes both (about 0.5 + 0.5 x 0.1 of the draws in the default corner)."""
+    from larynx_env.posture import posture
+    seeds = range(40)
+    in_corner = lambda a: (a[:, 3] >= 0.5) & (a[:, 4] <= 0.2)
+    a0, t0 = _posture_draws({}, seeds, monkeypatch)
+    assert t0[7, 0] == 100.0 * posture(a0[7], duration=1.0).strain
+    assert in_corner(a0).mean() < 0.3
+    a_off, t_off = _posture_draws({"high_strain_prob": 0.0, "high_strain_ct": [0.6, 0.7]}, seeds, monkeypatch)
+    assert np.array_equal(a_off, a0) and np.array_equal(t_off, t0)
+
+    a1, t1 = _posture_draws({"high_strain_prob": 1.0}, seeds, monkeypatch)
+    assert np.all((a1[:, 3] >= 0.5) & (a1[:, 3] <= 1.0)) and np.all((a1[:, 4] >= 0.0) & (a1[:, 4] <= 0.2))
+    assert a1[:, :3].min() < 0.1 and a1[:, :3].max() > 0.9
+    assert np.median(t1[:, 0]) > np.median(t0[:, 0]) + 8.0
+    assert (t1[:, 0] > 17.0).mean() > 0.2 > (t0[:, 0] > 17.0).mean()
+    a2, _ = _posture_draws({"high_strain_prob": 1.0, "high_strain_ct": [0.8, 0.9], "high_strain_ta": [0.1, 0.15]},
+                           seeds, monkeypatch)
+    assert np.all((a2[:, 3] >= 0.8) & (a2[:, 3] <= 0.9)) and np.all((a2[:, 4] >= 0.1) & (a2[:, 4] <= 0.15))
+
+    a3, _ = _posture_draws({"high_strain_prob": 0.5}, seeds, monkeypatch)
+    assert 0.3 < in_corner(a3).mean() < 0.8
 
 
 def test_task_options_must_be_a_mapping():

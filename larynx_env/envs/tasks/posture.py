@@ -9,7 +9,7 @@ from ...posture import posture
 from ..features import Feature
 from ..rewards import SIGMOIDS, tolerance
 from .base import RewardTerm, Task
-from .common import check_number, effort
+from .common import check_number, check_range, effort
 
 
 class PostureTask(Task):
@@ -36,12 +36,23 @@ class PostureTask(Task):
     can sharpen the reward near the target (``configs/benchmark/posture_ppo.yaml``); the
     registered task and every evaluation use the defaults.
 
+    Target oversampling (a training-time option, off by default): with probability
+    ``high_strain_prob`` (in [0, 1], default 0) an episode's target activation draws CT
+    uniform in ``high_strain_ct`` (default [0.5, 1]) and TA uniform in ``high_strain_ta``
+    (default [0, 0.2]), the other three muscles uniform in [0, 1] as always. That corner
+    holds the rare high-strain targets: under the uniform draw about 3 % of targets have
+    a strain above 17 %, in the corner about 36 % (median strain 15 % against −0.3 %). With
+    ``high_strain_prob`` = 0 the draws are exactly the registered task's (no extra
+    random number is drawn); with p > 0 each reset draws one more uniform number first.
+
     ## Version History
 
     * v0: initial version (larynx-env 0.1.0); options ``strain_margin``, ``vp_margin`` and
       ``sigmoid`` added in 0.2.0 (defaults unchanged).
     * v1: v0 with ``error_features=True``: the strain and VP-distance errors observed after
       the targets (14 entries instead of 12); dynamics, rewards and success as v0.
+    * Options ``high_strain_prob``, ``high_strain_ct`` and ``high_strain_ta`` (training-time
+      target oversampling) added in 0.2.0 (default off: v0 and v1 unchanged).
     """
 
     name = "Posture"
@@ -59,6 +70,9 @@ class PostureTask(Task):
         strain_margin: float = 10.0   # % strain beyond strain_tol at which the term falls to 0.1
         vp_margin: float = 40.0       # % VP distance beyond vp_tol at which the term falls to 0.1
         sigmoid: str = "gaussian"     # shape of both terms outside their bounds (rewards.SIGMOIDS)
+        high_strain_prob: float = 0.0         # probability of a target from the high-strain corner below
+        high_strain_ct: tuple = (0.5, 1.0)    # CT activation range of a corner target
+        high_strain_ta: tuple = (0.0, 0.2)    # TA activation range of a corner target
 
     @classmethod
     def reward_terms(cls):
@@ -75,9 +89,17 @@ class PostureTask(Task):
         c.vp_margin = check_number("vp_margin", c.vp_margin, 0.0, 400.0, lo_open=True)
         if c.sigmoid not in SIGMOIDS:
             raise ValueError(f"sigmoid: must be one of {', '.join(SIGMOIDS)}, got {c.sigmoid!r}")
+        c.high_strain_prob = check_number("high_strain_prob", c.high_strain_prob, 0.0, 1.0)
+        c.high_strain_ct = check_range("high_strain_ct", c.high_strain_ct, 0.0, 1.0)
+        c.high_strain_ta = check_range("high_strain_ta", c.high_strain_ta, 0.0, 1.0)
 
     def draw_targets(self, rng, env):
+        c = self.config
+        corner = c.high_strain_prob > 0.0 and rng.uniform() < c.high_strain_prob
         a = rng.uniform(0.0, 1.0, 5)
+        if corner:                    # order LCA, IA, PCA, CT, TA
+            a[3] = c.high_strain_ct[0] + (c.high_strain_ct[1] - c.high_strain_ct[0]) * a[3]
+            a[4] = c.high_strain_ta[0] + (c.high_strain_ta[1] - c.high_strain_ta[0]) * a[4]
         p = posture(a, duration=1.0, params=env.cfg.params)
         return {"target_strain": 100.0 * p.strain, "target_vp_distance": p.vp_distance_pct}
 
