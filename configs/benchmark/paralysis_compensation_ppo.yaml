@@ -12,6 +12,10 @@
 # training-time goal margins (0.5 st / 1 dB; the task's 1.5 st / 4 dB otherwise); v0 with
 # the task's margins, 3 seeds (2026-12-15): best 96 % / 0.32 st / 0.75 dB (compensation
 # reference 58 % / 0.84 st / 0.65 dB).
+# This config (v1), 3 seeds (2026-12-18), 50 held-out episodes: seed 0 100 % / 0.31 st /
+# 0.59 dB, penalty sum 0.079, return 35.25; seed 1 92 % / 0.31 st / 0.50 dB, 0.079, 35.34;
+# seed 2 90 % / 0.29 st / 0.70 dB, 0.085, 35.37 (485 s of training with one other job on
+# the machine; seeds 0 and 1 side by side, 1310 s each).
 env_id: Larynx/ParalysisCompensation-v1
 env: {action_mode: delta}
 task: {margin_st: 0.5, margin_db: 1.0}
