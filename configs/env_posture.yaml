@@ -34,6 +34,9 @@ task:   # task options (the task's Config fields)
   high_strain_prob: 0.0
   high_strain_ct: [0.5, 1.0]
   high_strain_ta: [0.0, 0.2]
+  low_strain_prob: 0.0
+  low_strain_ct: [0.0, 0.15]
+  low_strain_ta: [0.6, 1.0]
   weights:   # reward = sum of weight * term (terms in [0, 1])
     strain: 0.5   # tolerance of the strain error (1 % bounds, 10 % margin)
     vp_distance: 0.5   # tolerance of the VP-distance error (5 % bounds, 40 % margin)

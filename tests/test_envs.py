@@ -251,6 +251,10 @@ def test_bad_env_config_names_key(kwargs, key):
     ("Larynx/Posture-v1", {"high_strain_prob": "often"}, "high_strain_prob"),
     ("Larynx/Posture-v1", {"high_strain_ct": [0.9, 0.5]}, "high_strain_ct"),
     ("Larynx/Posture-v1", {"high_strain_ta": [0.0, 1.2]}, "high_strain_ta"),
+    ("Larynx/Posture-v1", {"low_strain_prob": -0.1}, "low_strain_prob"),
+    ("Larynx/Posture-v1", {"low_strain_ct": [0.2]}, "low_strain_ct"),
+    ("Larynx/Posture-v1", {"low_strain_ta": "high"}, "low_strain_ta"),
+    ("Larynx/Posture-v1", {"high_strain_prob": 0.6, "low_strain_prob": 0.5}, "low_strain_prob"),
 ])
 def test_bad_task_options_name_key(env_id, options, key):
     with pytest.raises(ValueError, match=key):
@@ -287,11 +291,12 @@ def _posture_draws(options, seeds, monkeypatch):
     return np.array(drawn), np.array(targets)
 
 
-def test_posture_high_strain_oversampling(monkeypatch):
+def test_posture_target_oversampling(monkeypatch):
     """high_strain_prob = 0 (the default) draws the registered task's targets bit for bit (the
     same activations and targets as without the options); 1 draws every target's CT in
     high_strain_ct and TA in high_strain_ta (the other muscles uniform), which raises the strain
-    targets; 0.5 mixes both (about 0.5 + 0.5 x 0.1 of the draws in the default corner)."""
+    targets; 0.5 mixes both (about 0.5 + 0.5 x 0.1 of the draws in the default corner). The same
+    for low_strain_prob (CT in low_strain_ct, TA in low_strain_ta: lower strain targets)."""
     from larynx_env.posture import posture
     seeds = range(40)
     in_corner = lambda a: (a[:, 3] >= 0.5) & (a[:, 4] <= 0.2)
@@ -312,6 +317,17 @@ def test_posture_high_strain_oversampling(monkeypatch):
 
     a3, _ = _posture_draws({"high_strain_prob": 0.5}, seeds, monkeypatch)
     assert 0.3 < in_corner(a3).mean() < 0.8
+
+    # the low-strain corner: CT in [0, 0.15], TA in [0.6, 1], which lowers the strain targets
+    in_low = lambda a: (a[:, 3] <= 0.15) & (a[:, 4] >= 0.6)
+    a4, t4 = _posture_draws({"low_strain_prob": 1.0}, seeds, monkeypatch)
+    assert in_low(a4).all() and in_low(a0).mean() < 0.2
+    assert np.median(t4[:, 0]) < np.median(t0[:, 0]) - 25.0
+    assert (t4[:, 0] < -40.0).mean() > 0.3 > (t0[:, 0] < -40.0).mean()
+    # both at 0.4: about 0.4 + 0.6 x 0.1 in each corner, the rest uniform
+    a5, _ = _posture_draws({"high_strain_prob": 0.4, "low_strain_prob": 0.4}, seeds, monkeypatch)
+    assert 0.2 < in_corner(a5).mean() < 0.75 and 0.2 < in_low(a5).mean() < 0.75
+    assert (in_corner(a5) | in_low(a5)).mean() < 1.0
 
 
 def test_task_options_must_be_a_mapping():

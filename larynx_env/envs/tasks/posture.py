@@ -36,14 +36,18 @@ class PostureTask(Task):
     can sharpen the reward near the target (``configs/benchmark/posture_ppo.yaml``); the
     registered task and every evaluation use the defaults.
 
-    Target oversampling (a training-time option, off by default): with probability
+    Target oversampling (training-time options, off by default): with probability
     ``high_strain_prob`` (in [0, 1], default 0) an episode's target activation draws CT
     uniform in ``high_strain_ct`` (default [0.5, 1]) and TA uniform in ``high_strain_ta``
-    (default [0, 0.2]), the other three muscles uniform in [0, 1] as always. That corner
-    holds the rare high-strain targets: under the uniform draw about 3 % of targets have
-    a strain above 17 %, in the corner about 36 % (median strain 15 % against −0.3 %). With
-    ``high_strain_prob`` = 0 the draws are exactly the registered task's (no extra
-    random number is drawn); with p > 0 each reset draws one more uniform number first.
+    (default [0, 0.2]); with probability ``low_strain_prob`` (default 0; the two sum to at
+    most 1) CT in ``low_strain_ct`` (default [0, 0.15]) and TA in ``low_strain_ta``
+    (default [0.6, 1]); the other three muscles uniform in [0, 1] as always. The corners
+    hold the extreme targets: under the uniform draw about 3 % of targets have a strain
+    above 17 % and 3 % below −40 % (median −0.3 %); in the high-strain corner 36 % are above
+    17 % (median 15 %), in the low-strain corner 51 % below −40 % (median −40 %). With both
+    probabilities 0 the draws are exactly the registered task's (no extra random number is
+    drawn); otherwise each reset draws one more uniform number first, which picks the
+    corner (below ``high_strain_prob``: high; below their sum: low; else uniform).
 
     ## Version History
 
@@ -51,8 +55,9 @@ class PostureTask(Task):
       ``sigmoid`` added in 0.2.0 (defaults unchanged).
     * v1: v0 with ``error_features=True``: the strain and VP-distance errors observed after
       the targets (14 entries instead of 12); dynamics, rewards and success as v0.
-    * Options ``high_strain_prob``, ``high_strain_ct`` and ``high_strain_ta`` (training-time
-      target oversampling) added in 0.2.0 (default off: v0 and v1 unchanged).
+    * Options ``high_strain_prob``, ``high_strain_ct``, ``high_strain_ta``,
+      ``low_strain_prob``, ``low_strain_ct`` and ``low_strain_ta`` (training-time target
+      oversampling) added in 0.2.0 (default off: v0 and v1 unchanged).
     """
 
     name = "Posture"
@@ -70,9 +75,12 @@ class PostureTask(Task):
         strain_margin: float = 10.0   # % strain beyond strain_tol at which the term falls to 0.1
         vp_margin: float = 40.0       # % VP distance beyond vp_tol at which the term falls to 0.1
         sigmoid: str = "gaussian"     # shape of both terms outside their bounds (rewards.SIGMOIDS)
-        high_strain_prob: float = 0.0         # probability of a target from the high-strain corner below
-        high_strain_ct: tuple = (0.5, 1.0)    # CT activation range of a corner target
-        high_strain_ta: tuple = (0.0, 0.2)    # TA activation range of a corner target
+        high_strain_prob: float = 0.0         # probability of a target from the high-strain corner
+        high_strain_ct: tuple = (0.5, 1.0)    # CT activation range of a high-strain corner target
+        high_strain_ta: tuple = (0.0, 0.2)    # TA activation range of a high-strain corner target
+        low_strain_prob: float = 0.0          # probability of a target from the low-strain corner
+        low_strain_ct: tuple = (0.0, 0.15)    # CT activation range of a low-strain corner target
+        low_strain_ta: tuple = (0.6, 1.0)     # TA activation range of a low-strain corner target
 
     @classmethod
     def reward_terms(cls):
@@ -92,14 +100,27 @@ class PostureTask(Task):
         c.high_strain_prob = check_number("high_strain_prob", c.high_strain_prob, 0.0, 1.0)
         c.high_strain_ct = check_range("high_strain_ct", c.high_strain_ct, 0.0, 1.0)
         c.high_strain_ta = check_range("high_strain_ta", c.high_strain_ta, 0.0, 1.0)
+        c.low_strain_prob = check_number("low_strain_prob", c.low_strain_prob, 0.0, 1.0)
+        c.low_strain_ct = check_range("low_strain_ct", c.low_strain_ct, 0.0, 1.0)
+        c.low_strain_ta = check_range("low_strain_ta", c.low_strain_ta, 0.0, 1.0)
+        if c.high_strain_prob + c.low_strain_prob > 1.0:
+            raise ValueError(f"low_strain_prob: high_strain_prob + low_strain_prob must be at most 1, got "
+                             f"{c.high_strain_prob} + {c.low_strain_prob}")
 
     def draw_targets(self, rng, env):
         c = self.config
-        corner = c.high_strain_prob > 0.0 and rng.uniform() < c.high_strain_prob
+        corner = None
+        if c.high_strain_prob > 0.0 or c.low_strain_prob > 0.0:
+            u = rng.uniform()
+            if u < c.high_strain_prob:
+                corner = (c.high_strain_ct, c.high_strain_ta)
+            elif u < c.high_strain_prob + c.low_strain_prob:
+                corner = (c.low_strain_ct, c.low_strain_ta)
         a = rng.uniform(0.0, 1.0, 5)
-        if corner:                    # order LCA, IA, PCA, CT, TA
-            a[3] = c.high_strain_ct[0] + (c.high_strain_ct[1] - c.high_strain_ct[0]) * a[3]
-            a[4] = c.high_strain_ta[0] + (c.high_strain_ta[1] - c.high_strain_ta[0]) * a[4]
+        if corner is not None:        # order LCA, IA, PCA, CT, TA
+            (ct0, ct1), (ta0, ta1) = corner
+            a[3] = ct0 + (ct1 - ct0) * a[3]
+            a[4] = ta0 + (ta1 - ta0) * a[4]
         p = posture(a, duration=1.0, params=env.cfg.params)
         return {"target_strain": 100.0 * p.strain, "target_vp_distance": p.vp_distance_pct}
 
