@@ -18,9 +18,23 @@
 # max_delta 0.1 with log_std_init 0.0 88 %. On v0, net_arch [256, 256] 88 % (0.45 / 1.15 %). The failures of every recipe are mostly the rare high-strain
 # targets (strain > 17 %, 3 % of the target distribution), which need CT 0.5-0.9 with
 # the adductors: the agents keep CT below about 0.5 and stop 1-5 % of strain short.
+# Target oversampling in training (task options high_strain_prob and low_strain_prob,
+# 2026-12-18; this config: 0.1 each, i.e. 10 % of the episodes' targets drawn with CT
+# 0.5-1 and TA 0-0.2, 10 % with CT 0-0.15 and TA 0.6-1, the rest uniform), 500k steps,
+# 50 held-out episodes (success; strain / VP-distance error; return; training s, one
+# other job on the machine): high_strain_prob 0.3 alone, seed 0: 92 %; 0.23 / 0.69 %;
+# 46.27; 234 s (the held-out high-strain targets met, four low-strain ones, -23 to -37 %
+# strain, missed). high_strain_prob 0.1 alone, 3 seeds: 98 / 96 / 94 %; 0.22 / 0.23 /
+# 0.32 % strain, 1.34 / 1.12 / 1.25 % VP; 46.34 / 46.51 / 46.46; 204 / 183 / 194 s (every
+# failure a target at -37 to -44 % strain: the failures moved to the other corner).
+# Both 0.1 (this config), 3 seeds (the benchmark of 2026-12-18): 100 / 98 / 86 %;
+# 0.24 / 0.19 / 0.43 % strain, 0.82 / 1.13 / 1.36 % VP; 46.35 / 46.48 / 46.42;
+# 197 / 180 / 179 s. Seed 1 misses one target by a limit cycle (strain error alternating
+# +-2 %); seed 2 misses 7 of 50: three above 17 % strain, four at -23 to -37 %. Before (no
+# oversampling, same seeds): 96 / 98 / 98 %; 0.32 / 0.28 / 0.33 %, 1.05 / 0.75 / 1.13 %.
 env_id: Larynx/Posture-v1
 env: {action_mode: delta, max_delta: 0.1}
-task: {strain_tol: 0.5, vp_tol: 2.5, strain_margin: 3.0, vp_margin: 12.0, sigmoid: long_tail}
+task: {strain_tol: 0.5, vp_tol: 2.5, strain_margin: 3.0, vp_margin: 12.0, sigmoid: long_tail, high_strain_prob: 0.1, low_strain_prob: 0.1}
 train:
   algo: ppo
   total_timesteps: 500000
