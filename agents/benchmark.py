@@ -460,17 +460,36 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
 
 # ----------------------------------------------------------------------------- pretrained agents
 def best_runs(out, runs: list[dict]) -> dict:
-    """Per task, the finished run with the best held-out result: success rate, then return."""
-    best = {}
+    """Per task, the finished run with the best held-out result: the highest success rate,
+    then the lowest task error, then the highest return.
+
+    The task error of a run is the mean over the task's error measures (``TASK_ERROR_KEYS``
+    the task reports, e.g. f0 and SPL error) of each measure divided by its mean over the
+    task's finished runs, so that measures in different units weigh alike; a task without
+    error measures goes by success rate, then return. This is the order in which item 4 of
+    the benchmark compares an agent with its reference (success first, then the errors).
+    """
+    results: dict = {}
     for r in runs:
         f = run_dir(out, r["task"], r["algo"], r["seed"]) / "result.json"
-        if not f.is_file():
-            continue
-        res = json.loads(f.read_text())
-        key = (res["heldout"]["success_rate"], res["heldout"]["return"])
-        if r["task"] not in best or key > best[r["task"]][0]:
-            best[r["task"]] = (key, res)
-    return {t: res for t, (_, res) in best.items()}
+        if f.is_file():
+            results.setdefault(r["task"], []).append(json.loads(f.read_text()))
+    best = {}
+    for task, rs in results.items():
+        keys = [k for k in TASK_ERROR_KEYS
+                if all(_finite(res["heldout"].get(k)) for res in rs) and np.mean([res["heldout"][k] for res in rs]) > 0]
+        scale = {k: float(np.mean([res["heldout"][k] for res in rs])) for k in keys}
+
+        def rank(res):
+            h = res["heldout"]
+            err = float(np.mean([h[k] / scale[k] for k in keys])) if keys else 0.0
+            return (h["success_rate"], -err, h["return"])
+        best[task] = max(rs, key=rank)
+    return best
+
+
+def _finite(x) -> bool:
+    return x is not None and isinstance(x, (int, float)) and math.isfinite(x)
 
 
 def export_best(out, runs: list[dict], dest=None, log=_log) -> list[Path]:

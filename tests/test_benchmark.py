@@ -270,3 +270,27 @@ def test_benchmarks_doc_is_current():
         if entry.get("curves"):
             png = doc.with_suffix("") / B.curve_png_name(eid)
             assert png.is_file() and png.stat().st_size < 300_000, png
+
+
+def test_best_run_is_by_success_then_task_error_then_return(tmp_path):
+    """The pretrained export's choice: success rate first, then the task's errors (each
+    relative to its mean over the runs, so that st and dB weigh alike), then return."""
+    from agents import benchmark as B
+
+    def put(task, seed, success, ret, **errors):
+        d = B.run_dir(tmp_path, task, "ppo", seed)
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({"task": task, "algo": "ppo", "seed": seed,
+                                                   "heldout": {"success_rate": success, "return": ret, **errors}}))
+        return {"task": task, "algo": "ppo", "seed": seed}
+
+    runs = [put("PitchLoudness", 0, 1.0, 40.0, f0_error_st=0.20, spl_error_db=0.30),
+            put("PitchLoudness", 1, 1.0, 39.0, f0_error_st=0.10, spl_error_db=0.25),   # best errors, lower return
+            put("PitchLoudness", 2, 0.9, 45.0, f0_error_st=0.05, spl_error_db=0.10),   # lower success
+            put("PitchTarget", 0, 1.0, 30.0, f0_error_st=0.3),
+            put("PitchTarget", 1, 1.0, 31.0, f0_error_st=0.3),                        # tie on error: return
+            put("Posture", 0, 0.9, 46.0, strain_error_pct=0.1, vp_distance_error_pct=None),
+            put("Posture", 1, 0.9, 47.0, strain_error_pct=0.2, vp_distance_error_pct=None)]
+    runs.append({"task": "PitchContour", "algo": "ppo", "seed": 0})                   # not finished: skipped
+    best = B.best_runs(tmp_path, runs)
+    assert {t: r["seed"] for t, r in best.items()} == {"PitchLoudness": 1, "PitchTarget": 1, "Posture": 0}

@@ -28,7 +28,8 @@
 # This config's three benchmark seeds (720k): voicing error 0.82 / 0.87 / 0.68 % (mean
 # 0.79 %, SD 0.10), success 100 %, return 101.0 / 99.2 / 100.9, 430 / 340 / 350 s on one
 # core. Also tried on it (seed 0, 720k): max_delta 1.0: 0.92 %; gamma 0.95: 1.02 %;
-# net_arch [128, 128]: 1.22 %.
+# net_arch [128, 128]: 1.22 %; abduction weight 0 in training: 1.25 %, 0.1: 1.37 % (the
+# abduction term pays for opening early, the voicing onset asks for closing early).
 # v1, not v0: v0's time_to_switch counts down to the schedule's last edge, where the target
 # does not change, and a trained agent devoiced ahead of that non-existent switch (46 %
 # success at the last step). Delta actions (at most 0.2 per step) are the training recipe
