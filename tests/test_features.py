@@ -109,3 +109,24 @@ def test_batch_rows_equal_single_windows():
     batch = F.phonation_feature_array(np.stack(wins).transpose(0, 2, 1), 1e-3)
     for w, row in zip(wins, batch.tolist()):
         assert dict(zip(F.PHONATION_NAMES, row)) == F.phonation_features(w, 1e-3)
+
+
+def test_single_env_window_is_the_last_samples_as_it_slides_and_wraps():
+    """The single env's analysis window slides inside a buffer (moved back to its start
+    every LarynxEnv.WINDOW_STEPS steps): after every step it holds exactly the last
+    window_n output samples, the warm-up window's included."""
+    import gymnasium as gym
+    env = gym.make("Larynx/PitchTarget-v0")
+    env.reset(seed=0)
+    u = env.unwrapped
+    W = u.window_n
+    hist = [u._win.copy()]
+    rng = np.random.default_rng(2)
+    starts = set()
+    for _ in range(3 * u.WINDOW_STEPS + 2):
+        env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        hist.append(u.last_output.copy())
+        starts.add(u._win_start)
+        assert np.array_equal(u._win, np.concatenate(hist)[-W:])
+        assert u._win.shape == (W, u.n_out)
+    assert 0 in starts and len(starts) == u.WINDOW_STEPS + 1        # every offset used, and the wrap

@@ -258,6 +258,42 @@ def slide_and_features(bufs, start, width, new, cols, x02_rest, distance, fs, w,
     return s
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def slide_window(buf, start, width, new):
+    """Slide the window ``buf[:, start:start + width]`` (float64[N_OUT, M], M >= width) by
+    one step's outputs ``new`` (float64[N_OUT, n]), as :func:`slide_and_features` does for
+    a batch: the new samples go behind the window, which then starts ``n`` later; only when
+    no room is left are its last ``width - n`` samples moved to the buffer's start.
+
+    Returns the new window start, or -1 (``buf`` untouched) if ``new`` is not all finite.
+    """
+    C = new.shape[0]
+    n = new.shape[1]
+    for j in range(C):
+        for i in range(n):
+            if not np.isfinite(new[j, i]):
+                return -1
+    W = width
+    M = buf.shape[1]
+    if n >= W:
+        s = 0
+    elif start + W + n <= M:
+        s = start + n
+    else:
+        s = 0
+    for j in range(C):
+        row = buf[j]
+        if n >= W:
+            row[:W] = new[j, n - W:]
+        elif s == 0:
+            for i in range(W - n):                   # forward copy: source behind destination
+                row[i] = row[start + n + i]
+            row[W - n:W] = new[j]
+        else:
+            row[start + W:start + W + n] = new[j]
+    return s
+
+
 def analysis_args(n: int, x02_rest: float, distance: float = 0.3, fs: float = FS) -> tuple:
     """The trailing arguments of :func:`window_features` for ``n``-sample windows."""
     w, nfft, lag_lo, lag_hi, nfft_ac = _analysis(int(n), float(fs))

@@ -264,7 +264,14 @@ class LarynxEnv(gym.Env):
             np.array([f.high for f in self.features], dtype=np.float32), dtype=np.float32)
         self._pack = F.Packer(self.features)
 
-        self._win = np.zeros((self.n_out, self.window_n)).T     # column-major: each signal contiguous
+        # the analysis window, (window_n, n_out) with each signal contiguous: a view of a buffer
+        # with room for WINDOW_STEPS steps behind it, slid by moving its start
+        # (features.slide_window) instead of copying the whole window every step
+        room = self.WINDOW_STEPS * self.n_sub if self.task.phonation else 0
+        self._win_buf = np.zeros((self.n_out, self.window_n + room))
+        self._win_start = 0
+        self._win_view = self._win_buf[:, :self.window_n].T
+        self._win_own = True              # False once a vector env binds the window to its buffers
         self.last_output = np.zeros((0, self.n_out))
         self._act = self._initial_activation()
         self._ps = self.task.lung_pressure()
@@ -488,19 +495,40 @@ class LarynxEnv(gym.Env):
             rows = (rows[4::5] if rows.shape[0] > 1 else np.repeat(rows, n5, axis=0))[:n5]
         return rows, pl, clipped
 
+    #: steps the analysis window can slide in its buffer before it is moved back to the start
+    WINDOW_STEPS = 4
+
+    @property
+    def _win(self) -> np.ndarray:
+        """The analysis window, float64[window_n, n_out] (a view; each signal contiguous)."""
+        return self._win_view
+
+    @_win.setter
+    def _win(self, view: np.ndarray) -> None:
+        # a vector env points the window at its own buffers (LarynxVectorEnv._bind_windows)
+        self._win_view = view
+        self._win_own = False
+
     def _apply_output(self, out: np.ndarray) -> None:
         """Take one step's per-sample outputs into the analysis window (phonation tasks).
 
-        Raises ``SimulationError`` if the outputs are not finite.
+        Raises ``SimulationError`` if the outputs are not finite (the window unchanged).
         """
-        if not np.isfinite(out).all():
-            raise SimulationError("simulation produced non-finite output", time=self.sim.time)
         n = out.shape[0]
-        if n >= self.window_n:
-            self._win[:] = out[-self.window_n:]
+        if self._win_own:
+            s = F.slide_window(self._win_buf, self._win_start, self.window_n, np.ascontiguousarray(out.T))
+            if s < 0:
+                raise SimulationError("simulation produced non-finite output", time=self.sim.time)
+            self._win_start = s
+            self._win_view = self._win_buf[:, s:s + self.window_n].T
         else:
-            self._win[:-n] = self._win[n:]
-            self._win[-n:] = out
+            if not np.isfinite(out).all():
+                raise SimulationError("simulation produced non-finite output", time=self.sim.time)
+            if n >= self.window_n:
+                self._win[:] = out[-self.window_n:]
+            else:
+                self._win[:-n] = self._win[n:]
+                self._win[-n:] = out
         self.last_output = out
 
     def _physics_features(self) -> dict:
