@@ -434,6 +434,12 @@ class LarynxEnv(gym.Env):
     def _parse_action(self, action):
         """The action as float64 in command units (activations, lung-pressure fraction), and the clip count."""
         lo, hi = self._action_lo, self._action_hi
+        if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == (self.n_act,):
+            # common case (a policy's float array within bounds): one pass over a few floats;
+            # NaN fails both comparisons and takes the checking path below
+            a = action.astype(np.float64)
+            if all(lo <= v <= hi for v in a.tolist()):
+                return self.command_units(a), 0
         expect = f"expected an array of shape ({self.n_act},) with finite real values in [{lo:g}, {hi:g}]"
         a = real_array(action, "action", expect)
         if a.shape != (self.n_act,):
