@@ -234,28 +234,36 @@ def slide_and_features(bufs, start, width, new, cols, x02_rest, distance, fs, w,
     the buffer's start (once every ``(M - width) // n`` steps), so that most steps copy
     just the new samples. Rows not in ``cols`` are not kept.
     """
-    W = width
-    n = new.shape[2]
-    M = bufs.shape[2]
-    if n >= W:
-        s = 0
-    elif start + W + n <= M:
-        s = start + n
-    else:
-        s = 0
+    s = _slid_start(start, width, new.shape[2], bufs.shape[2])
     for b in prange(bufs.shape[0]):
         for j in cols:
-            row = bufs[b, j]
-            if n >= W:
-                row[:W] = new[b, j, n - W:]
-            elif s == 0:
-                for i in range(W - n):               # forward copy: source behind destination
-                    row[i] = row[start + n + i]
-                row[W - n:W] = new[b, j]
-            else:
-                row[start + W:start + W + n] = new[b, j]
-        window_features_at(bufs[b], s, W, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+            _slide_row(bufs[b, j], start, s, width, new[b, j])
+        window_features_at(bufs[b], s, width, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
     return s
+
+
+@njit(inline="always", error_model="numpy")
+def _slid_start(start, width, n, m):
+    """Start of a ``width``-sample window at ``start`` in a row of ``m`` samples after ``n``
+    new samples: ``n`` later while there is room behind it, else 0 (moved back)."""
+    if n < width and start + width + n <= m:
+        return start + n
+    return 0
+
+
+@njit(inline="always", error_model="numpy")
+def _slide_row(row, start, s, width, new):
+    """Slide one row's window from ``start`` to ``s`` (:func:`_slid_start`) by the samples ``new``."""
+    W = width
+    n = new.shape[0]
+    if n >= W:
+        row[:W] = new[n - W:]
+    elif s == 0:
+        for i in range(W - n):                       # forward copy: source behind destination
+            row[i] = row[start + n + i]
+        row[W - n:W] = new
+    else:
+        row[start + W:start + W + n] = new
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -273,24 +281,9 @@ def slide_window(buf, start, width, new):
         for i in range(n):
             if not np.isfinite(new[j, i]):
                 return -1
-    W = width
-    M = buf.shape[1]
-    if n >= W:
-        s = 0
-    elif start + W + n <= M:
-        s = start + n
-    else:
-        s = 0
+    s = _slid_start(start, width, n, buf.shape[1])
     for j in range(C):
-        row = buf[j]
-        if n >= W:
-            row[:W] = new[j, n - W:]
-        elif s == 0:
-            for i in range(W - n):                   # forward copy: source behind destination
-                row[i] = row[start + n + i]
-            row[W - n:W] = new[j]
-        else:
-            row[start + W:start + W + n] = new[j]
+        _slide_row(buf[j], start, s, width, new[j])
     return s
 
 
