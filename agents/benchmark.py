@@ -476,9 +476,9 @@ def best_runs(out, runs: list[dict]) -> dict:
             results.setdefault(r["task"], []).append(json.loads(f.read_text()))
     best = {}
     for task, rs in results.items():
-        keys = [k for k in TASK_ERROR_KEYS
-                if all(_finite(res["heldout"].get(k)) for res in rs) and np.mean([res["heldout"][k] for res in rs]) > 0]
-        scale = {k: float(np.mean([res["heldout"][k] for res in rs])) for k in keys}
+        scale = {k: float(np.mean([res["heldout"][k] for res in rs])) for k in TASK_ERROR_KEYS
+                 if all(_finite(res["heldout"].get(k)) for res in rs)}
+        keys = [k for k, v in scale.items() if v > 0]
 
         def rank(res):
             h = res["heldout"]

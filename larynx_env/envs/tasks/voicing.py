@@ -148,7 +148,7 @@ class VoicingGestureTask(Task):
         else:
             match = tolerance(feats["voicing"] if feats["f0"] > 0 else 0.0, (0.0, 0.3), 0.4)
             abd = tolerance(-feats["ag_min"], (-1e9, -5.0), 5.0)
-        decision = float(self.is_voiced(feats) == (targets["target_voiced"] > 0.5))
+        decision = float(self.success(feats, targets))            # the voicing decision is right
         return {"voicing_match": float(match), "abduction": float(abd), "effort": effort(action),
                 "voicing_decision": decision}
 
