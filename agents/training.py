@@ -13,7 +13,10 @@ A training config has four top-level keys: ``env_id`` (required), ``env`` (``Env
 fields), ``task`` (task options) and ``train`` (:data:`TRAIN_KEYS`, defaults filled in by
 :func:`resolve_config`). ``train.hyperparams`` go to the SB3 algorithm as keyword
 arguments; ``learning_rate`` and ``clip_range`` may be ``"lin_<x>"``, rl-zoo's notation
-for a linear schedule from x at the start of training to 0 at its end.
+for a linear schedule from x at the start of training to 0 at its end. ``train.pretrain``
+(optional, PPO) names a non-learned reference whose demonstrations initialise the policy,
+value head and normalisation statistics before training (behaviour cloning,
+:mod:`agents.pretrain`), e.g. ``pretrain: {agent: schedule, episodes: 40, noise: 0.3}``.
 
 Run directory
 -------------
@@ -57,7 +60,7 @@ TRAIN_KEYS = {
     "algo": "ppo", "total_timesteps": 100000, "n_envs": 8, "vec": "dummy", "normalize_obs": True,
     "normalize_reward": True, "seed": 0, "policy": "MlpPolicy", "policy_kwargs": {}, "hyperparams": {},
     "eval_freq": 20000, "eval_episodes": 10, "checkpoint_freq": 50000, "final_eval_episodes": 20,
-    "baselines": ["random", "constant:I", "feedback"],
+    "baselines": ["random", "constant:I", "feedback"], "pretrain": None,
 }
 #: how the training envs are vectorised: SB3 DummyVecEnv, SubprocVecEnv, or the native batched env
 VEC_MODES = ("dummy", "subproc", "native")
@@ -148,6 +151,8 @@ def resolve_config(source=DEFAULT_CONFIG, **overrides) -> dict:
     if train["vec"] not in VEC_MODES:
         raise ValueError(f"train.vec: expected one of {VEC_MODES}, got {train['vec']!r}")
     sb3_hyperparams(train["hyperparams"])          # raises on a malformed schedule
+    from .pretrain import resolve_pretrain
+    train["pretrain"] = resolve_pretrain(train["pretrain"], train["algo"])   # raises on a bad key or value
     for key in ("total_timesteps", "n_envs"):
         v = train[key]
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -295,6 +300,7 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
     out = Path(out_dir)
     algo_cls = {"ppo": PPO, "sac": SAC}[tr["algo"]]
     start = None
+    pretrained = None
     if resume is not None:
         start = find_resumable(resume, cfg, log=log)      # raises ResumeError
     out.mkdir(parents=True, exist_ok=True)
@@ -319,6 +325,9 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
             model = algo_cls(tr["policy"], venv, seed=tr["seed"], device="cpu", verbose=0,
                              tensorboard_log=str(out / "tb"), policy_kwargs=tr["policy_kwargs"] or None,
                              **sb3_hyperparams(tr["hyperparams"]))
+            if tr.get("pretrain"):
+                from .pretrain import pretrain
+                pretrained = pretrain(model, venv, cfg, tr["pretrain"], log=log)
         if isinstance(venv, VecNormalize):
             eval_env = VecNormalize(eval_env, norm_obs=venv.norm_obs, norm_reward=False, training=False)
         done0 = int(model.num_timesteps)
@@ -359,6 +368,8 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
            "trained_timesteps": trained, "resumed_from": None if start is None else str(start.model),
            "train_seconds": round(train_s, 1), "steps_per_second": round(trained / max(train_s, 1e-9), 1),
            "versions": versions(), "command": list(sys.argv)}
+    if pretrained is not None:
+        run["pretrain"] = pretrained
     (out / "run.json").write_text(json.dumps(run, indent=2))
     log(f"trained {tr['algo'].upper()} on {cfg['env_id']} for {trained} steps ({model.num_timesteps} in all) "
         f"in {train_s:.0f} s ({run['steps_per_second']:.0f} steps/s); saved to {out}")

@@ -458,6 +458,36 @@ class LarynxEnv(gym.Env):
             return (a + 1.0) * 0.5
         return a
 
+    def action_for_command(self, command) -> np.ndarray:
+        """The action of this env's action mode that commands ``command`` at the next step.
+
+        ``command`` is what an absolute-mode action would be: the activations (0–1) and, for
+        the breathing tasks, the lung-pressure fraction (0–1 of ``[ps_min, ps_max]``). In
+        absolute mode the action is ``command`` (mapped to −1–1 with ``normalize_action``);
+        in delta mode it is the change from the current values over ``max_delta``, clipped
+        to −1–1, so that a command farther than ``max_delta`` away is approached over
+        several steps. This lets a non-learned agent written for absolute actions act in a
+        delta-action env (e.g. to record demonstrations for behaviour cloning).
+
+        Raises ``ValueError`` naming the shape or range when ``command`` is not ``n_act``
+        finite values in [0, 1].
+        """
+        expect = f"expected {self.n_act} finite values in [0, 1] ({self._action_doc})"
+        c = real_array(command, "command", expect)
+        if c.shape != (self.n_act,) or not np.all(np.isfinite(c)) or np.any((c < 0.0) | (c > 1.0)):
+            raise ValueError(f"command: {expect}, got {np.asarray(command).tolist()}")
+        if self.cfg.action_mode == "absolute":
+            a = 2.0 * c - 1.0 if self.cfg.normalize_action else c
+        else:
+            k = self.n_musc
+            a = np.empty(self.n_act)
+            a[:k] = (c[:k] - self._act) / self.cfg.max_delta
+            if self.task.controls_breathing:
+                span = self.cfg.ps_max - self.cfg.ps_min
+                a[k] = (self._lung_from_action(c[k]) - self._ps) / (self.cfg.max_delta * span)
+            a = np.clip(a, -1.0, 1.0)
+        return a.astype(np.float32)
+
     def _prepare_step(self, action):
         """Parse ``action``, update the commanded activations and pressure, build the inputs.
 
