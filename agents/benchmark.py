@@ -38,6 +38,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -369,6 +370,52 @@ def _run_ray(specs: list[dict], address, on_result, progress):
             ray.shutdown()
 
 
+#: thread counts of a benchmark worker process (one core per run)
+_WORKER_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+
+
+def default_jobs() -> int:
+    """The cores this process may use (the default of ``scripts/benchmark.py --jobs``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:                      # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _run_pool(specs: list[dict], jobs: int, on_result, progress):
+    """The runs in ``jobs`` spawned worker processes, one thread each; results as they finish.
+
+    A run that raises stops the benchmark (the runs not started are cancelled, the running
+    ones finish) and its error is raised; finished runs keep their ``result.json``, so the
+    same command continues.
+    """
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    saved = {k: os.environ.get(k) for k in (*_WORKER_ENV, "PYTHONPATH")}
+    os.environ.update(_WORKER_ENV)
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), saved["PYTHONPATH"]) if p)
+    try:
+        with cf.ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=mp.get_context("spawn")) as ex:
+            pending = {ex.submit(_run_task, s) for s in specs}
+            try:
+                while pending:
+                    done, pending = cf.wait(pending, timeout=10.0, return_when=cf.FIRST_COMPLETED)
+                    for fut in done:
+                        on_result(fut.result())
+                    if progress is not None:
+                        progress.note(latest=_latest_points(specs))
+            except BaseException:
+                for fut in pending:
+                    fut.cancel()
+                raise
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def _latest_points(specs: list[dict]) -> str:
     """The newest learning-curve point of every unfinished run (what the Ray workers have written)."""
     parts = []
@@ -389,7 +436,7 @@ def _latest_points(specs: list[dict]) -> str:
 def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 1.0, out="runs/benchmark",
                   episodes: int = HELDOUT_EPISODES, curve_episodes: int = CURVE_EPISODES, ray=None,
                   docs=DOCS, progress: str = "auto", log=_log, train: bool = True, export=None,
-                  merge_docs: bool = True) -> dict:
+                  merge_docs: bool = True, jobs: int = 1) -> dict:
     """Run (or finish) a benchmark and write ``<out>/benchmarks.json`` and, unless ``docs`` is None, the docs.
 
     Parameters
@@ -400,7 +447,10 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
     out : path, the benchmark directory.
     episodes : int, held-out episodes per agent (default 50).
     curve_episodes : int, episodes per learning-curve point.
-    ray : None (local, one run after another), ``""`` (a local Ray instance) or a Ray address.
+    ray : None (local), ``""`` (a local Ray instance) or a Ray address.
+    jobs : int, local runs at a time (worker processes, one core each; 1: one run after
+        another in this process). Results do not depend on it: every run is single-threaded
+        and seeded, and the batched env's kernel is bit-identical on any thread count.
     docs : path of the Markdown page to regenerate (the PNGs go into ``<docs stem>/``), or None.
     progress : {"auto", "bar", "log", "off"}, see :class:`larynx_env.progress.Progress`.
     train : bool, False only reports what is finished (the references are evaluated if not cached).
@@ -421,7 +471,7 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
     log(f"benchmark: {len(runs)} run(s) ({len(runs) - len(todo)} finished before, {len(todo)} to run), "
         f"{total_steps} env steps in all, budget scale {budget_scale:g}, {episodes} held-out episodes "
         f"(seeds {HELDOUT_SEED}..{HELDOUT_SEED + episodes - 1}); out {out}"
-        + (f"; ray {ray or 'local'}" if ray is not None else ""))
+        + (f"; ray {ray or 'local'}" if ray is not None else f"; {jobs} job(s)" if jobs > 1 else ""))
     t0 = time.time()
     for t in dict.fromkeys(r["task"] for r in runs):
         evaluate_references(t, out, episodes, log=log)
@@ -434,20 +484,26 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
     write()
     if not train:
         todo = []
-    if ray is None:
+    if ray is None and (jobs <= 1 or len(todo) <= 1):
         for r in todo:
             run_one(r["task"], r["algo"], r["seed"], out, budget_scale, episodes, curve_episodes, progress, log)
             write()
     elif todo:
+        # in worker processes: each writes its own log lines where nobody watches a terminal
+        child_log = ray is None and (progress == "log" or (progress == "auto" and not sys.stdout.isatty()))
         specs = [dict(r, out=str(out.resolve()), budget_scale=budget_scale, episodes=episodes,
-                      curve_episodes=curve_episodes) for r in todo]
-        with Progress(len(specs), "benchmark (ray)", unit="runs", mode=progress) as bar:
+                      curve_episodes=curve_episodes, log=child_log) for r in todo]
+        label = "benchmark (ray)" if ray is not None else f"benchmark ({min(jobs, len(specs))} jobs)"
+        with Progress(len(specs), label, unit="runs", mode=progress) as bar:
             def on_result(res):
                 bar.update(1)
                 bar.note(last=f"{task_id(res['task'])} {res['algo']} seed {res['seed']}: success "
                               f"{100 * res['heldout']['success_rate']:.0f} %")
                 write()
-            _run_ray(specs, ray, on_result, bar)
+            if ray is not None:
+                _run_ray(specs, ray, on_result, bar)
+            else:
+                _run_pool(specs, jobs, on_result, bar)
     bench = write()
     log(f"wrote {out / 'benchmarks.json'}")
     if export is not None:

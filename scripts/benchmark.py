@@ -2,6 +2,7 @@
 """Benchmark: train every task (PPO, and SAC where configured) over seeds, evaluate on held-out episodes.
 
     python scripts/benchmark.py                                  # the full default benchmark
+    python scripts/benchmark.py --jobs 1                         # ... one run after another
     python scripts/benchmark.py --tasks Posture,PitchTarget --seeds 1 --budget-scale 0.02 --out runs/bq
     python scripts/benchmark.py --ray                            # runs as tasks of a local Ray instance
     python scripts/benchmark.py --ray auto                       # ... of a running cluster (or an address)
@@ -16,7 +17,9 @@ learning-curve PNG per task in ``docs/benchmarks/``. A benchmark of some tasks (
 replaces their tables on the page and keeps the other tasks' (``--replace-docs``: the page
 from this benchmark alone).
 
-Re-running the same command continues a killed benchmark: finished runs (their
+Runs go ``--jobs`` at a time (default: one per core this process may use) in worker
+processes of one thread each; the results do not depend on how many (each run is seeded
+and single-threaded). Re-running the same command continues a killed benchmark: finished runs (their
 ``result.json``) are kept, an unfinished run continues from its newest checkpoint.
 Progress: a start line, then a line at least every 30 s when stdout is not a terminal, a
 bar when it is (``larynx_env.progress``). See ``agents/benchmark.py`` for the details.
@@ -58,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "on the page, the other tasks' tables are kept)")
     p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                    help="run on Ray: no ADDRESS starts a local instance; 'auto' or host:port connects")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="local runs at a time, in worker processes of one core each (default: the cores this "
+                        "process may use; 1: one after another in this process); results do not depend on it")
     p.add_argument("--progress", choices=("auto", "bar", "log", "off"), default="auto",
                    help="progress display (default: a bar on a terminal, log lines otherwise)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
@@ -75,6 +81,9 @@ def main(argv=None) -> int:
     from agents import benchmark as B
     if args.episodes < 1 or args.curve_episodes < 1:
         p.error("--episodes and --curve-episodes must be >= 1")
+    jobs = B.default_jobs() if args.jobs is None else args.jobs
+    if jobs < 1:
+        p.error(f"--jobs: must be >= 1, got {jobs}")
     try:
         runs = B.plan(args.tasks, args.algos, args.seeds, args.budget_scale)
     except ValueError as exc:
@@ -89,7 +98,7 @@ def main(argv=None) -> int:
     B.run_benchmark(args.tasks, args.algos, args.seeds, args.budget_scale, args.out, args.episodes,
                     args.curve_episodes, ray=args.ray, docs=None if args.no_docs else args.docs,
                     progress=args.progress, train=not args.report, export=args.export_pretrained,
-                    merge_docs=not args.replace_docs)
+                    merge_docs=not args.replace_docs, jobs=jobs)
     return 0
 
 

@@ -108,9 +108,9 @@ def test_quick_benchmark_end_to_end(tmp_path):
     pytest.importorskip("stable_baselines3")
     out, docs = tmp_path / "bench", tmp_path / "docs" / "benchmarks.md"
     args = ("--tasks", "Posture,PitchTarget", "--algos", "ppo", "--seeds", 1, "--budget-scale", 0.01,
-            "--episodes", 3, "--curve-episodes", 1, "--out", out, "--docs", docs, "--progress", "log")
+            "--episodes", 3, "--curve-episodes", 1, "--out", out, "--docs", docs, "--progress", "log", "--jobs", 2)
     proc = _run("benchmark.py", *args)
-    assert "benchmark: 2 run(s) (0 finished before, 2 to run)" in proc.stdout
+    assert "benchmark: 2 run(s) (0 finished before, 2 to run)" in proc.stdout and "; 2 job(s)" in proc.stdout
     assert "[Posture-v1 ppo seed 0] start:" in proc.stdout          # the progress mechanism's start line
     bench = json.loads((out / "benchmarks.json").read_text())
     assert bench["meta"]["heldout_episodes"] == 3 and bench["meta"]["seeds"] == [0]
@@ -140,6 +140,8 @@ def test_quick_benchmark_end_to_end(tmp_path):
     assert "(1 finished before, 1 to run)" in proc.stdout and "resumed from" in proc.stdout
     assert json.loads((run / "result.json").read_text())["heldout"]["return"] == pytest.approx(
         result["heldout"]["return"])
+    # the resumed run (in this process) ended where the first one (in a worker process) had:
+    # results do not depend on --jobs
     # the run in the pretrained format acts as the SB3 policy does (NumPy, no pickle)
     from agents import load_policy
     from agents.pretrained import export_pretrained
@@ -294,3 +296,13 @@ def test_best_run_is_by_success_then_task_error_then_return(tmp_path):
     runs.append({"task": "PitchContour", "algo": "ppo", "seed": 0})                   # not finished: skipped
     best = B.best_runs(tmp_path, runs)
     assert {t: r["seed"] for t, r in best.items()} == {"PitchLoudness": 1, "PitchTarget": 1, "Posture": 0}
+
+
+def test_jobs_must_be_positive(capsys):
+    spec = importlib.util.spec_from_file_location("benchmark_script", ROOT / "scripts" / "benchmark.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    with pytest.raises(SystemExit):
+        mod.main(["--jobs", "0", "--dry-run"])
+    assert "--jobs: must be >= 1" in capsys.readouterr().err
+    assert B.default_jobs() >= 1
