@@ -38,7 +38,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -340,14 +339,18 @@ def _run_task(spec: dict) -> dict:
                    spec["curve_episodes"], progress="log" if spec.get("log") else "off", log=_log)
 
 
+def _worker_pythonpath() -> str:
+    """PYTHONPATH of a worker process (Ray's or the local pool's): this checkout first."""
+    return os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
+
+
 def _run_ray(specs: list[dict], address, on_result, progress):
     try:
         import ray
     except ImportError as exc:
         raise RuntimeError("--ray: Ray is not installed; install the optional extra: pip install 'larynx-env[ray]'") \
             from exc
-    runtime_env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH"))
-                                                              if p)}}
+    runtime_env = {"env_vars": {"PYTHONPATH": _worker_pythonpath()}}
     started = not ray.is_initialized()
     try:
         if started:
@@ -392,8 +395,8 @@ def _run_pool(specs: list[dict], jobs: int, on_result, progress):
     import concurrent.futures as cf
     import multiprocessing as mp
     saved = {k: os.environ.get(k) for k in (*_WORKER_ENV, "PYTHONPATH")}
+    os.environ["PYTHONPATH"] = _worker_pythonpath()
     os.environ.update(_WORKER_ENV)
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), saved["PYTHONPATH"]) if p)
     try:
         with cf.ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=mp.get_context("spawn")) as ex:
             pending = {ex.submit(_run_task, s) for s in specs}
@@ -489,12 +492,12 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
             run_one(r["task"], r["algo"], r["seed"], out, budget_scale, episodes, curve_episodes, progress, log)
             write()
     elif todo:
-        # in worker processes: each writes its own log lines where nobody watches a terminal
-        child_log = ray is None and (progress == "log" or (progress == "auto" and not sys.stdout.isatty()))
-        specs = [dict(r, out=str(out.resolve()), budget_scale=budget_scale, episodes=episodes,
-                      curve_episodes=curve_episodes, log=child_log) for r in todo]
-        label = "benchmark (ray)" if ray is not None else f"benchmark ({min(jobs, len(specs))} jobs)"
-        with Progress(len(specs), label, unit="runs", mode=progress) as bar:
+        label = "benchmark (ray)" if ray is not None else f"benchmark ({min(jobs, len(todo))} jobs)"
+        with Progress(len(todo), label, unit="runs", mode=progress) as bar:
+            # local worker processes each write their own log lines where the bar writes log lines
+            specs = [dict(r, out=str(out.resolve()), budget_scale=budget_scale, episodes=episodes,
+                          curve_episodes=curve_episodes, log=ray is None and bar.mode == "log") for r in todo]
+
             def on_result(res):
                 bar.update(1)
                 bar.note(last=f"{task_id(res['task'])} {res['algo']} seed {res['seed']}: success "

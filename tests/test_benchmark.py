@@ -138,10 +138,10 @@ def test_quick_benchmark_end_to_end(tmp_path):
     (run / "result.json").unlink()
     proc = _run("benchmark.py", *args)
     assert "(1 finished before, 1 to run)" in proc.stdout and "resumed from" in proc.stdout
+    # the resumed run (in this process) ends where the first one (in a worker process) had:
+    # results do not depend on --jobs
     assert json.loads((run / "result.json").read_text())["heldout"]["return"] == pytest.approx(
         result["heldout"]["return"])
-    # the resumed run (in this process) ended where the first one (in a worker process) had:
-    # results do not depend on --jobs
     # the run in the pretrained format acts as the SB3 policy does (NumPy, no pickle)
     from agents import load_policy
     from agents.pretrained import export_pretrained
