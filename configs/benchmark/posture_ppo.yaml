@@ -32,6 +32,11 @@
 # 197 / 180 / 179 s. Seed 1 misses one target by a limit cycle (strain error alternating
 # +-2 %); seed 2 misses 7 of 50: three above 17 % strain, four at -23 to -37 %. Before (no
 # oversampling, same seeds): 96 / 98 / 98 %; 0.32 / 0.28 / 0.33 %, 1.05 / 0.75 / 1.13 %.
+# 2026-12-22, seed 0: the two errors observed log-compressed, sign(e) ln(1 + |e| / 0.1 %)
+# (an experiment branch's task option, not kept): 92 %; 0.37 / 0.63 %. The pretrained agent
+# settles at a steady offset (errors change by ~0.1 % over the last 10 steps; median final
+# error 0.19 % strain, 0.49 % VP): docs/benchmarks.md reports Posture-v1 as not learned to
+# the inverse reference's accuracy.
 env_id: Larynx/Posture-v1
 env: {action_mode: delta, max_delta: 0.1}
 task: {strain_tol: 0.5, vp_tol: 2.5, strain_margin: 3.0, vp_margin: 12.0, sigmoid: long_tail, high_strain_prob: 0.1, low_strain_prob: 0.1}

@@ -35,6 +35,10 @@
 # success at the last step). Delta actions (at most 0.2 per step) are the training recipe
 # that reached return 95.8 on v0 (the schedule reference: 97.1); the evaluation runs the
 # same env section.
+# 2026-12-22, seed 0 (not kept): time_to_switch capped at 0.2 s (an experiment branch's v3):
+# 0.80 %; the voicing_decision term alone as training reward: 1.62 % (max_delta 1.0:
+# 1.72 %); voicing_decision weight 1.0: 1.00 %; n_steps 512: 1.13 %. docs/benchmarks.md
+# reports VoicingGesture-v2 as not learned to the schedule reference's voicing error.
 env_id: Larynx/VoicingGesture-v2
 env: {action_mode: delta, max_delta: 0.5}
 task: {weights: {voicing_decision: 0.5}}
