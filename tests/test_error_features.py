@@ -189,3 +189,60 @@ def test_v1_vector_env(task):
     for t in range(55):                                  # past the 50-step episode: an autoreset too
         a = rng.uniform(0, 1, made.action_space.shape).astype(np.float32)
         same(made.step(a), sync.step(a), f"step {t}")
+
+
+# ---------------------------------------------------------------------- option error_knee
+KNEE = {"error_features": True, "error_knee": {"strain_error": 0.1, "vp_distance_error": 0.4}}
+
+
+def test_knee_compresses_the_error_entries():
+    """sign(e) k ln(1 + |e| / k) of the clipped error; bounds compressed alike; info's raw features unchanged."""
+    env = make("Larynx/Posture-v1", task_options=KNEE)
+    raw = make("Larynx/Posture-v1")
+    u = env.unwrapped
+    for name, k, hi in (("strain_error", 0.1, 100.0), ("vp_distance_error", 0.4, 220.0)):
+        j = u.observation_names.index(name)
+        assert env.observation_space.high[j] == np.float32(k * math.log1p(hi / k))
+        assert env.observation_space.low[j] == -env.observation_space.high[j]
+    obs, info = env.reset(seed=5)
+    obs_r, info_r = raw.reset(seed=5)
+    rng = np.random.default_rng(4)
+    for t in range(8):
+        for name, k in (("strain_error", 0.1), ("vp_distance_error", 0.4)):
+            e = info_r[name]
+            assert info[name] == pytest.approx(math.copysign(k * math.log1p(abs(e) / k), e), rel=1e-12, abs=1e-15)
+            assert obs[u.observation_names.index(name)] == np.float32(info[name])
+        n = len(obs) - 2
+        assert obs[:n].tobytes() == obs_r[:n].tobytes()
+        assert obs in env.observation_space
+        a = rng.uniform(0, 1, env.action_space.shape).astype(np.float32)
+        (obs, r, *_, info), (obs_r, r_r, *_, info_r) = env.step(a), raw.step(a)
+        assert r == r_r and info["strain"] == info_r["strain"]
+    task = make_task("Posture-v1", error_knee={"strain_error": 0.1})
+    assert task.error_values({"strain": 150.0, "vp_distance": 0.0}, {"target_strain": 0.0, "target_vp_distance": 1.0}) \
+        == {"strain_error": 0.1 * math.log1p(100.0 / 0.1), "vp_distance_error": -1.0}
+
+
+def test_knee_vector_env_equals_single_envs():
+    from test_vector import same
+    from larynx_env.vector import LarynxVectorEnv
+    eid = "Larynx/Posture-v1"
+    venv = LarynxVectorEnv(eid, 3, episode_length=0.1, task_options=KNEE)
+    sync = gym.vector.SyncVectorEnv([lambda: make(eid, max_episode_steps=10, task_options=KNEE) for _ in range(3)])
+    same(venv.reset(seed=6), sync.reset(seed=6), "reset")
+    assert venv.single_observation_space == sync.single_observation_space
+    rng = np.random.default_rng(5)
+    for t in range(15):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        same(venv.step(a), sync.step(a), f"step {t}")
+
+
+def test_knee_option_checked():
+    with pytest.raises(ValueError, match="error_knee: needs error_features"):
+        make_task("Posture-v0", error_knee={"strain_error": 0.1})
+    with pytest.raises(ValueError, match=r"error_knee: unknown error entry\(s\) \['f0_error'\]"):
+        make_task("Posture-v1", error_knee={"f0_error": 0.1})
+    with pytest.raises(ValueError, match=r"error_knee.strain_error: .*\(0.0, 100.0\]"):
+        make_task("Posture-v1", error_knee={"strain_error": 0.0})
+    with pytest.raises(ValueError, match="error_knee: expected a mapping"):
+        make_task("Posture-v1", error_knee=0.1)

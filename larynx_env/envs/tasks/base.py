@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -20,12 +20,33 @@ class ErrorFeature:
     ``"semitones"`` (12 log2(measured / target); unvoiced steps, f0 = 0, give the lower
     bound), ``"db"`` (measured − target; silent steps, SPL ≤ 0 dB, give the lower bound)
     or ``"difference"`` (measured − target). Values are clipped to the bounds.
+
+    With ``knee`` > 0 (task option ``error_knee``) the clipped error e is observed
+    log-compressed, sign(e) · knee · ln(1 + |e| / knee): about e for |e| ≪ knee, so that
+    errors near zero keep their resolution after the running observation normalisation of
+    training, which otherwise scales them by the spread of the large errors of early
+    episodes. ``feature`` then holds the compressed bounds and ``bounds`` the raw ones.
     """
 
     feature: Feature
     target: str
     measured: str
     kind: str
+    knee: float = 0.0
+    bounds: tuple | None = None
+
+    def compressed(self, knee: float) -> "ErrorFeature":
+        """This entry log-compressed with ``knee`` (in the entry's unit; see the class docstring)."""
+        f = self.feature
+        return replace(self, knee=float(knee), bounds=(f.low, f.high),
+                       feature=Feature(f.name, f.unit, _compress(f.low, knee), _compress(f.high, knee),
+                                       f"{f.description}; observed log-compressed, sign(e) k ln(1 + |e| / k), "
+                                       f"k = {knee:g} {f.unit}"))
+
+
+def _compress(v: float, knee: float) -> float:
+    """sign(v) · knee · ln(1 + |v| / knee) (Python floats; libm's log1p, also in the batched form)."""
+    return math.copysign(knee * math.log1p(abs(v) / knee), v)
 
 
 #: the error entries of the targets that have one, in the order of the targets
@@ -48,7 +69,7 @@ ERROR_FEATURES = {
 
 def _error_value(e: ErrorFeature, measured: float, target: float) -> float:
     """The signed error of one step (Python floats; :func:`_error_batch` is its batched form)."""
-    lo, hi = e.feature.low, e.feature.high
+    lo, hi = e.bounds or (e.feature.low, e.feature.high)
     if e.kind == "semitones":
         v = semitones(measured, target)                  # -48 st when unvoiced: clipped to lo
     elif e.kind == "db":
@@ -57,12 +78,13 @@ def _error_value(e: ErrorFeature, measured: float, target: float) -> float:
         v = measured - target
     if not math.isfinite(v):
         v = lo
-    return min(max(v, lo), hi)
+    v = min(max(v, lo), hi)
+    return _compress(v, e.knee) if e.knee > 0.0 else v
 
 
 def _error_batch(e: ErrorFeature, measured: np.ndarray, target: np.ndarray) -> np.ndarray:
     """:func:`_error_value` element by element (float64 arrays; same operations)."""
-    lo, hi = e.feature.low, e.feature.high
+    lo, hi = e.bounds or (e.feature.low, e.feature.high)
     measured = np.asarray(measured, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     if e.kind == "semitones":
@@ -72,7 +94,10 @@ def _error_batch(e: ErrorFeature, measured: np.ndarray, target: np.ndarray) -> n
     else:
         v = measured - target
     v = np.where(np.isfinite(v), v, lo)
-    return np.minimum(np.maximum(v, lo), hi)
+    v = np.minimum(np.maximum(v, lo), hi)
+    if e.knee > 0.0:      # math.log1p per entry, not np.log1p (its SIMD form may round differently)
+        v = np.array([_compress(float(x), e.knee) for x in v.ravel()], dtype=np.float64).reshape(v.shape)
+    return v
 
 
 @dataclass(frozen=True)
@@ -124,6 +149,7 @@ class Task:
         initial_lung_pressure: float = 1400.0   # Pa, warm-up pressure with breathing control
         weights: dict = field(default_factory=dict)
         error_features: bool = False            # append the signed target errors to the observation
+        error_knee: dict = field(default_factory=dict)   # error entry -> knee: observe it log-compressed
 
     #: whether ``reset(options={"targets": ...})`` / :meth:`set_targets` can fix the targets
     #: (False for tasks whose targets follow a schedule drawn per episode)
@@ -159,6 +185,20 @@ class Task:
         if c.error_features and not any(f.name in ERROR_FEATURES for f in self.target_features):
             raise ValueError(f"error_features: {self.name} has no target with an error entry (those of "
                              f"{', '.join(ERROR_FEATURES)}); leave it false")
+        if c.error_knee is None:
+            c.error_knee = {}
+        if not isinstance(c.error_knee, dict):
+            raise ValueError(f"error_knee: expected a mapping of error entry -> knee, got {c.error_knee!r}")
+        if c.error_knee:
+            valid = {ERROR_FEATURES[f.name].feature.name: ERROR_FEATURES[f.name].feature
+                     for f in self.target_features if f.name in ERROR_FEATURES}
+            if not c.error_features:
+                raise ValueError("error_knee: needs error_features true (it compresses the error entries)")
+            bad = [k for k in c.error_knee if k not in valid]
+            if bad:
+                raise ValueError(f"error_knee: unknown error entry(s) {bad} for {self.name}; valid: {sorted(valid)}")
+            c.error_knee = {k: check_number(f"error_knee.{k}", v, 0.0, valid[k].high, lo_open=True)
+                            for k, v in c.error_knee.items()}
         if c.weights is None:
             c.weights = {}
         if not isinstance(c.weights, dict):
@@ -187,7 +227,9 @@ class Task:
         option ``error_features`` is on), in target order."""
         if not self.config.error_features:
             return ()
-        return tuple(ERROR_FEATURES[f.name] for f in self.target_features if f.name in ERROR_FEATURES)
+        knee = self.config.error_knee
+        specs = (ERROR_FEATURES[f.name] for f in self.target_features if f.name in ERROR_FEATURES)
+        return tuple(e.compressed(knee[e.feature.name]) if e.feature.name in knee else e for e in specs)
 
     def error_features(self) -> tuple:
         """The observation entries of :meth:`error_specs` (appended after the targets)."""
