@@ -27,6 +27,7 @@ task:   # task options (the task's Config fields)
   initial_activation: [0.5, 0.5, 0.0, 0.2, 0.3]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   initial_lung_pressure: 1400.0   # Pa, lung pressure of the warm-up and reset
   error_features: false   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_knee: {}   # error entry -> knee k: observe it log-compressed, sign(e) k ln(1 + |e|/k) (needs error_features)
   f0_range: [100.0, 220.0]   # Hz, target f0 drawn log-uniformly
   spl_range: [75.0, 92.0]   # dB (far field), target SPL drawn uniformly
   tol_st: 0.25   # semitones of full pitch reward

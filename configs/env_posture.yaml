@@ -26,6 +26,7 @@ env:   # EnvConfig fields (gymnasium.make keyword arguments)
 task:   # task options (the task's Config fields)
   initial_activation: [0.2, 0.2, 0.1, 0.2, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   error_features: true   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_knee: {}   # error entry -> knee k: observe it log-compressed, sign(e) k ln(1 + |e|/k) (needs error_features)
   strain_tol: 1.0   # % strain of full reward
   vp_tol: 5.0   # % VP distance of full reward
   strain_margin: 10.0

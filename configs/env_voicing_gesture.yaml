@@ -27,6 +27,7 @@ task:   # task options (the task's Config fields)
   lung_pressure: 800.0   # Pa, fixed lung pressure
   initial_activation: [0.0, 0.0, 0.0, 0.1, 0.2]   # LCA, IA, PCA, CT, TA at the warm-up and reset
   error_features: false   # append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation
+  error_knee: {}   # error entry -> knee k: observe it log-compressed, sign(e) k ln(1 + |e|/k) (needs error_features)
   h_duration: 0.15   # s of each voiceless /h/ segment (before jitter)
   vowel_duration: 0.25   # s of each voiced segment (before jitter)
   n_syllables: 3   # number of /h/ + vowel pairs

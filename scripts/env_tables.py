@@ -70,6 +70,7 @@ TASK_COMMENTS = {
     "initial_activation": "LCA, IA, PCA, CT, TA at the warm-up and reset",
     "initial_lung_pressure": "Pa, lung pressure of the warm-up and reset",
     "error_features": "append the signed target errors (f0_error st, spl_error dB, strain/vp_distance_error %) to the observation",
+    "error_knee": "error entry -> knee k: observe it log-compressed, sign(e) k ln(1 + |e|/k) (needs error_features)",
     "f0_range": "Hz, target f0 drawn log-uniformly",
     "spl_range": "dB (far field), target SPL drawn uniformly",
     "tol_st": "semitones of full pitch reward",
