@@ -181,15 +181,18 @@ def read_meta(path) -> dict:
 def make_pretrained_env(name, render_mode=None):
     """The environment a pretrained agent acts in: its env id with its config's ``env:`` section.
 
-    The config's ``task:`` section is not applied: in the benchmark configs it is training-time
-    reward shaping, and the agents are evaluated on the registered task.
+    The config's ``task:`` section is not applied (in the benchmark configs it is training-time
+    reward shaping, and the agents are evaluated on the registered task), except for the
+    options that shape only the observation (``agents.benchmark.OBSERVATION_TASK_OPTIONS``).
     """
     import gymnasium as gym
     import larynx_env.envs  # noqa: F401
+    from .benchmark import evaluation_config
     meta = read_meta(pretrained_path(name))
-    cfg = meta.get("config", {})
+    ec = evaluation_config(meta.get("config", {}))
     from larynx_env.envs.config import gym_make_kwargs
-    return gym.make(meta["env_id"], render_mode=render_mode, **gym_make_kwargs(meta["env_id"], cfg.get("env") or {}))
+    return gym.make(meta["env_id"], render_mode=render_mode, task_options=ec.get("task"),
+                    **gym_make_kwargs(meta["env_id"], ec["env"]))
 
 
 def load_pretrained(name, env=None) -> PretrainedAgent:

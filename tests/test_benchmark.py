@@ -306,3 +306,18 @@ def test_jobs_must_be_positive(capsys):
         mod.main(["--jobs", "0", "--dry-run"])
     assert "--jobs: must be >= 1" in capsys.readouterr().err
     assert B.default_jobs() >= 1
+
+
+def test_evaluation_config_keeps_the_observation_options_only():
+    """Reward shaping of a recipe is dropped; error_knee (observation only) is kept, so the agent sees its inputs."""
+    from agents.benchmark import evaluation_config, make_task_env
+    cfg = {"env_id": "Larynx/Posture-v1", "env": {"action_mode": "delta", "max_delta": 0.1},
+           "task": {"strain_tol": 0.0, "sigmoid": "reciprocal", "error_knee": {"strain_error": 0.1}}}
+    ec = evaluation_config(cfg)
+    assert ec == {"env": {"action_mode": "delta", "max_delta": 0.1}, "task": {"error_knee": {"strain_error": 0.1}}}
+    assert evaluation_config({"env": {}, "task": {"strain_tol": 0.5}}) == {"env": {}}
+    env = make_task_env("Posture", ec)
+    t = env.unwrapped.task
+    assert t.config.strain_tol == 1.0 and t.config.sigmoid == "gaussian"          # the registered task's reward
+    j = env.unwrapped.observation_names.index("strain_error")
+    assert env.observation_space.high[j] == pytest.approx(0.1 * np.log1p(100.0 / 0.1))

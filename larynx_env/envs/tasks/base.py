@@ -131,7 +131,9 @@ class Task:
     targets, the signed error of the measured feature for each target that has one
     (:data:`ERROR_FEATURES`: ``f0_error`` in semitones, ``spl_error`` in dB,
     ``strain_error`` and ``vp_distance_error`` in percentage points); see
-    :meth:`error_features`.
+    :meth:`error_features`. The option ``error_knee`` (a mapping of error entry to knee k,
+    in the entry's unit) observes those entries log-compressed, sign(e) k ln(1 + |e| / k),
+    also in ``info``; rewards and success are unchanged (:class:`ErrorFeature`).
     """
 
     name = "Task"
