@@ -37,6 +37,13 @@
 # settles at a steady offset (errors change by ~0.1 % over the last 10 steps; median final
 # error 0.19 % strain, 0.49 % VP): docs/benchmarks.md reports Posture-v1 as not learned to
 # the inverse reference's accuracy.
+# 2026-12-22, second run: no flat band (strain_tol 0, vp_tol 0, reciprocal sigmoid, margins
+# 3 / 12 %) with the errors observed through error_knee {strain_error: 0.1,
+# vp_distance_error: 0.4}: seeds 0-2 86 / 96 / 82 %; mean errors 0.41 / 0.24 / 0.46 %
+# strain, 0.27 / 0.30 / 0.31 % VP; median 0.053-0.085 % strain, 0.074-0.11 % VP (this
+# config's best seed: median 0.18 / 0.52 %; the inverse reference: 0.003 / 0.009 %). More
+# precise, less successful (both strain corners missed): not adopted. Other rows of that
+# run in docs/benchmarks.md.
 env_id: Larynx/Posture-v1
 env: {action_mode: delta, max_delta: 0.1}
 task: {strain_tol: 0.5, vp_tol: 2.5, strain_margin: 3.0, vp_margin: 12.0, sigmoid: long_tail, high_strain_prob: 0.1, low_strain_prob: 0.1}

@@ -39,6 +39,8 @@
 # 0.80 %; the voicing_decision term alone as training reward: 1.62 % (max_delta 1.0:
 # 1.72 %); voicing_decision weight 1.0: 1.00 %; n_steps 512: 1.13 %. docs/benchmarks.md
 # reports VoicingGesture-v2 as not learned to the schedule reference's voicing error.
+# 2026-12-22, second run (seed 0): 1.44M steps 1.07 %; delta actions shaped as
+# max_delta x^3 with max_delta 1.0 (experiment branch) 3.10 %.
 env_id: Larynx/VoicingGesture-v2
 env: {action_mode: delta, max_delta: 0.5}
 task: {weights: {voicing_decision: 0.5}}
