@@ -42,8 +42,9 @@
 # vp_distance_error: 0.4}: seeds 0-2 86 / 96 / 82 %; mean errors 0.41 / 0.24 / 0.46 %
 # strain, 0.27 / 0.30 / 0.31 % VP; median 0.053-0.085 % strain, 0.074-0.11 % VP (this
 # config's best seed: median 0.18 / 0.52 %; the inverse reference: 0.003 / 0.009 %). More
-# precise, less successful (both strain corners missed): not adopted. Other rows of that
-# run in docs/benchmarks.md.
+# precise, less successful (both strain corners missed): not adopted. With 1.5M steps, seed
+# 0: 96 %, 0.15 / 0.22 %, median 0.023 / 0.061 %. Other rows of that run in
+# docs/benchmarks.md.
 env_id: Larynx/Posture-v1
 env: {action_mode: delta, max_delta: 0.1}
 task: {strain_tol: 0.5, vp_tol: 2.5, strain_margin: 3.0, vp_margin: 12.0, sigmoid: long_tail, high_strain_prob: 0.1, low_strain_prob: 0.1}
