@@ -310,13 +310,12 @@ def test_jobs_must_be_positive(capsys):
 
 def test_evaluation_config_keeps_the_observation_options_only():
     """Reward shaping of a recipe is dropped; error_knee (observation only) is kept, so the agent sees its inputs."""
-    from agents.benchmark import evaluation_config, make_task_env
     cfg = {"env_id": "Larynx/Posture-v1", "env": {"action_mode": "delta", "max_delta": 0.1},
            "task": {"strain_tol": 0.0, "sigmoid": "reciprocal", "error_knee": {"strain_error": 0.1}}}
-    ec = evaluation_config(cfg)
+    ec = B.evaluation_config(cfg)
     assert ec == {"env": {"action_mode": "delta", "max_delta": 0.1}, "task": {"error_knee": {"strain_error": 0.1}}}
-    assert evaluation_config({"env": {}, "task": {"strain_tol": 0.5}}) == {"env": {}}
-    env = make_task_env("Posture", ec)
+    assert B.evaluation_config({"env": {}, "task": {"strain_tol": 0.5}}) == {"env": {}}
+    env = B.make_task_env("Posture", ec)
     t = env.unwrapped.task
     assert t.config.strain_tol == 1.0 and t.config.sigmoid == "gaussian"          # the registered task's reward
     j = env.unwrapped.observation_names.index("strain_error")

@@ -25,7 +25,8 @@ class ErrorFeature:
     log-compressed, sign(e) · knee · ln(1 + |e| / knee): about e for |e| ≪ knee, so that
     errors near zero keep their resolution after the running observation normalisation of
     training, which otherwise scales them by the spread of the large errors of early
-    episodes. ``feature`` then holds the compressed bounds and ``bounds`` the raw ones.
+    episodes. ``feature`` keeps the raw bounds (the clipping); :attr:`observed` is the
+    observation entry, with the compressed ones.
     """
 
     feature: Feature
@@ -33,15 +34,15 @@ class ErrorFeature:
     measured: str
     kind: str
     knee: float = 0.0
-    bounds: tuple | None = None
 
-    def compressed(self, knee: float) -> "ErrorFeature":
-        """This entry log-compressed with ``knee`` (in the entry's unit; see the class docstring)."""
-        f = self.feature
-        return replace(self, knee=float(knee), bounds=(f.low, f.high),
-                       feature=Feature(f.name, f.unit, _compress(f.low, knee), _compress(f.high, knee),
-                                       f"{f.description}; observed log-compressed, sign(e) k ln(1 + |e| / k), "
-                                       f"k = {knee:g} {f.unit}"))
+    @property
+    def observed(self) -> Feature:
+        """The observation entry: ``feature``, its bounds and description compressed when ``knee`` > 0."""
+        f, k = self.feature, self.knee
+        if k <= 0.0:
+            return f
+        return Feature(f.name, f.unit, _compress(f.low, k), _compress(f.high, k),
+                       f"{f.description}; observed log-compressed, sign(e) k ln(1 + |e| / k), k = {k:g} {f.unit}")
 
 
 def _compress(v: float, knee: float) -> float:
@@ -69,7 +70,7 @@ ERROR_FEATURES = {
 
 def _error_value(e: ErrorFeature, measured: float, target: float) -> float:
     """The signed error of one step (Python floats; :func:`_error_batch` is its batched form)."""
-    lo, hi = e.bounds or (e.feature.low, e.feature.high)
+    lo, hi = e.feature.low, e.feature.high
     if e.kind == "semitones":
         v = semitones(measured, target)                  # -48 st when unvoiced: clipped to lo
     elif e.kind == "db":
@@ -84,7 +85,7 @@ def _error_value(e: ErrorFeature, measured: float, target: float) -> float:
 
 def _error_batch(e: ErrorFeature, measured: np.ndarray, target: np.ndarray) -> np.ndarray:
     """:func:`_error_value` element by element (float64 arrays; same operations)."""
-    lo, hi = e.bounds or (e.feature.low, e.feature.high)
+    lo, hi = e.feature.low, e.feature.high
     measured = np.asarray(measured, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     if e.kind == "semitones":
@@ -184,7 +185,7 @@ class Task:
         if not isinstance(c.error_features, (bool, np.bool_)):
             raise ValueError(f"error_features: expected true or false, got {c.error_features!r}")
         c.error_features = bool(c.error_features)
-        if c.error_features and not any(f.name in ERROR_FEATURES for f in self.target_features):
+        if c.error_features and not self._error_entries():
             raise ValueError(f"error_features: {self.name} has no target with an error entry (those of "
                              f"{', '.join(ERROR_FEATURES)}); leave it false")
         if c.error_knee is None:
@@ -192,8 +193,7 @@ class Task:
         if not isinstance(c.error_knee, dict):
             raise ValueError(f"error_knee: expected a mapping of error entry -> knee, got {c.error_knee!r}")
         if c.error_knee:
-            valid = {ERROR_FEATURES[f.name].feature.name: ERROR_FEATURES[f.name].feature
-                     for f in self.target_features if f.name in ERROR_FEATURES}
+            valid = {e.feature.name: e.feature for e in self._error_entries()}
             if not c.error_features:
                 raise ValueError("error_knee: needs error_features true (it compresses the error entries)")
             bad = [k for k in c.error_knee if k not in valid]
@@ -230,12 +230,16 @@ class Task:
         if not self.config.error_features:
             return ()
         knee = self.config.error_knee
-        specs = (ERROR_FEATURES[f.name] for f in self.target_features if f.name in ERROR_FEATURES)
-        return tuple(e.compressed(knee[e.feature.name]) if e.feature.name in knee else e for e in specs)
+        return tuple(replace(e, knee=knee[e.feature.name]) if e.feature.name in knee else e
+                     for e in self._error_entries())
+
+    def _error_entries(self) -> tuple:
+        """The :data:`ERROR_FEATURES` entries of this task's targets, in target order (options aside)."""
+        return tuple(ERROR_FEATURES[f.name] for f in self.target_features if f.name in ERROR_FEATURES)
 
     def error_features(self) -> tuple:
         """The observation entries of :meth:`error_specs` (appended after the targets)."""
-        return tuple(e.feature for e in self.error_specs())
+        return tuple(e.observed for e in self.error_specs())
 
     def error_values(self, feats: dict, targets: dict) -> dict[str, float]:
         """The signed errors of this step (``{}`` with ``error_features`` off), clipped to their bounds."""
