@@ -14,6 +14,9 @@ Modes (random actions, 10 ms control period, observation features included):
 * ``native-2t`` the same on 2 threads
 * ``native-auto`` the same with the default ``threads=None``: adaptive (1 thread or all,
                 whichever steps faster, re-checked every 200 steps; ``larynx_env.vector.threads``)
+* ``kernel-1t``, ``kernel-2t``  the batched kernel of ``native-1t``/``-2t`` alone
+                (``advance_blocks``: 10 ms of every env from a fixed phonating state, again
+                and again), the kernel's share of an env-step
 
 ``--threads-study`` measures only the three native modes at ``--num-envs`` (default 64),
 first as the machine is, then with ``--competitors`` CPU-bound processes (busy loops)
@@ -49,8 +52,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-MODES = ("single", "sync", "subproc", "native-1t", "native-2t", "native-auto")
-NATIVE_THREADS = {"native-1t": 1, "native-2t": 2, "native-auto": None}
+MODES = ("single", "sync", "subproc", "native-1t", "native-2t", "native-auto", "kernel-1t", "kernel-2t")
+NATIVE_THREADS = {"native-1t": 1, "native-2t": 2, "native-auto": None, "kernel-1t": 1, "kernel-2t": 2}
 
 
 REPEATS = 3
@@ -172,6 +175,30 @@ class Native:
         self.venv.close()
 
 
+class NativeKernel(Native):
+    """The batched kernel alone (``advance_blocks``) of a :class:`Native` vector env: from a
+    snapshot of its state after 30 random steps, one env-step (10 ms) of every env with
+    that step's activations, again and again (no features, task logic or Python per env)."""
+
+    def __init__(self, env_id: str, n: int, threads: int, rng):
+        super().__init__(env_id, n, threads, rng)
+        from larynx_env.vector.kernel import advance_blocks, block_size
+        for _ in range(30):
+            super().step()
+        v = self.venv
+        self.snapshot = v._states.copy()
+        self.active = np.ones(n, dtype=bool)
+        self.advance = advance_blocks
+        self.block = block_size(n, threads)
+        self.out = v._out.transpose(0, 2, 1)
+
+    def step(self):
+        v = self.venv
+        v._states[:] = self.snapshot
+        self.advance(v._states, v._tissue, v._vf, v._sub, v._sup, v._act, v._pl, v._w, v._use_noise, self.out,
+                     v._status, self.active, self.block)
+
+
 def _make_runner(mode: str, env_id: str, n: int, seed: int):
     import larynx_env.envs  # noqa: F401
     rng = np.random.default_rng(seed)
@@ -181,6 +208,8 @@ def _make_runner(mode: str, env_id: str, n: int, seed: int):
         return Sync(env_id, n, rng)
     if mode == "subproc":
         return Subproc(env_id, n, rng)
+    if mode.startswith("kernel"):
+        return NativeKernel(env_id, n, NATIVE_THREADS[mode], rng)
     return Native(env_id, n, NATIVE_THREADS[mode], rng)
 
 

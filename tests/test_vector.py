@@ -9,6 +9,7 @@ from gymnasium.vector import AutoresetMode
 import larynx_env.envs  # noqa: F401
 from larynx_env import layout as L
 from larynx_env.envs.config import gym_make_kwargs
+from larynx_env.simulator import Simulator
 from larynx_env.vector import LarynxVectorEnv
 
 
@@ -115,11 +116,15 @@ def test_block_kernel_equals_per_env_kernel():
     ramp = held + np.linspace(0, 0.2, n)[None, :, None]
     sub2 = venv._sub.copy()
     sub2[4, L.TR_ATT:L.TR_ATT + 5] *= 0.999                # one env's tract differs: per-env coefficients
-    for act, sub in ((held, venv._sub), (ramp, venv._sub), (held, sub2)):
+    sup3 = venv._sup.copy()                                # and one has fewer supraglottal sections
+    sup3[2] = Simulator(vowel="i", tract_set="female1998").sup
+    assert sup3[2, L.TR_N] != sup3[1, L.TR_N]
+    for act, sub, sup in ((held, venv._sub, venv._sup), (ramp, venv._sub, venv._sup), (held, sub2, venv._sup),
+                          (ramp, venv._sub, sup3)):
         results = []
         for blocks in (None, 1, 3, 64, "all"):
             st, out, status = s0.copy(), np.zeros((B, L.N_OUT, n)), np.full(B, -1, dtype=np.int64)
-            args = (st, venv._tissue, venv._vf, sub, venv._sup, act, pl, w, use, out.transpose(0, 2, 1),
+            args = (st, venv._tissue, venv._vf, sub, sup, act, pl, w, use, out.transpose(0, 2, 1),
                     status, active)
             if blocks is None:
                 advance_batch(*args)

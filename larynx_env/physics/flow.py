@@ -63,12 +63,21 @@ def aspiration_noise(state, ug, w):
     ug : float, glottal flow (m³/s).
     w : float, standard normal draw of this sample.
     """
-    u = NOISE_AR1 * state[L.NZ_U1] + NOISE_AR2 * state[L.NZ_U2] + NOISE_MA_GAIN * (w + NOISE_MA1 * state[L.NZ_W1])
+    un, u = noise_lane(state[L.NZ_U1], state[L.NZ_U2], state[L.NZ_W1], ug, w)
     state[L.NZ_U2] = state[L.NZ_U1]
     state[L.NZ_U1] = u
     state[L.NZ_W1] = w
+    return un
+
+
+@njit(cache=True, error_model="numpy")
+def noise_lane(u1, u2, w1, ug, w):
+    """:func:`aspiration_noise` on scalars: the filter memory u[n-1], u[n-2], w[n-1], the
+    glottal flow and this sample's draw give (U_n, u[n]); the memory then shifts to
+    (u[n], u[n-1], w)."""
+    u = NOISE_AR1 * u1 + NOISE_AR2 * u2 + NOISE_MA_GAIN * (w + NOISE_MA1 * w1)   # (N3)
     re = ug * _RE_FACTOR                                                          # (N1)
     if re - RE_C > 0.0:
         sigma = NOISE_SCALE * max(0.0, re * re - RE_C * RE_C)                     # (N2)
-        return sigma * u                                                          # (N4)
-    return 0.0
+        return sigma * u, u                                                       # (N4)
+    return 0.0, u

@@ -124,6 +124,44 @@ def _intraglottal_pressures_pre(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, p
     return ps - dp * q, ps - dp * (q * inv_tl * (tl - zd + ad / a_l * zd))
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _intraglottal_pressures_sel(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae, spr):
+    """:func:`_intraglottal_pressures_pre` with every case evaluated and the result selected:
+    the same expressions, so the same values bit for bit, but no branches, so that a loop
+    over envs runs it in vector registers (:func:`tbcm_lane_sel`)."""
+    am = max(0.0, min(a_l, a_u))
+    # (T10a) a closed glottis: zc from the open side
+    zc = abs(a_l) / (abs(a_u) + abs(a_l)) * t
+    low = zc < tl
+    pu_uc = P_H if low else ((zc - tl) * ps + (t - zc) * P_H) * inv_tu      # upper closed, lower open
+    pl_uc = (zc * ps + (tl - zc) * P_H) * inv_tl if low else ps
+    pu_lc = pe if low else ((zc - tl) * P_H + (t - zc) * pe) * inv_tu       # lower closed, upper open
+    pl_lc = (zc * P_H + (tl - zc) * pe) * inv_tl if low else P_H
+    upper_closed = a_u <= 0.0
+    both_closed = upper_closed & (a_l <= 0.0)
+    pu_a = P_H if both_closed else (pu_uc if upper_closed else pu_lc)
+    pl_a = P_H if both_closed else (pl_uc if upper_closed else pl_lc)
+    # (T10b) an open glottis
+    ad = max(0.0, min(spr * a_l, a_u))
+    an = a_l + tl_t * (a_u - a_l)
+    q = ad * inv_ae
+    ke = 2.0 * q * (1.0 - q)
+    dp = ps - pe
+    inv = 1.0 / ((1.0 - ke) * an * a_l)                                    # convergent (a_l >= a_u)
+    pu_c = ps - dp * (a_u * a_l * inv)
+    pl_c = ps - dp * (a_u * a_u * inv)
+    qd = 1.0 / (1.0 - ke)                                                  # divergent
+    zd = min(t, max(0.0, (ad - a_l) * t / (a_u - a_l)))
+    sep = zd > tl
+    pu_d = ps - dp * (qd * inv_tu * (t - zd + ad / an * (zd - tl))) if sep else ps - dp * qd
+    pl_d = ps - dp * (qd * (ad * ad / (a_l * an))) if sep else ps - dp * (qd * inv_tl * (tl - zd + ad / a_l * zd))
+    conv = a_l >= a_u
+    pu_b = pu_c if conv else pu_d
+    pl_b = pl_c if conv else pl_d
+    closed = am <= 0.0
+    return (pu_a if closed else pu_b), (pl_a if closed else pl_b)
+
+
 @njit(cache=True, error_model="numpy")
 def tbcm_step(state, ps, pe, ae):
     """Advance the three masses by one sample (T6-T13).
@@ -190,17 +228,43 @@ def tbcm_advance(state, ps, pe, c, g):
     (p_col, g_new) : the mean contact pressure (Pa, T5) and the geometry of the updated
     state (valid until x01, x02 or L_g change, i.e. until the next posture step).
     """
-    xu, vu = state[L.XU], state[L.VU]
-    xl, vl = state[L.XL], state[L.VL]
-    xb, vb = state[L.XB], state[L.VB]
-    x01, x02 = state[L.X01], state[L.X02]
-    lg, tu, tl = state[L.LG], state[L.TU], state[L.TL]
-    ku, kl, kc, kb = state[L.KU], state[L.KL], state[L.KC], state[L.KB]
-    sq_u, sq_l, c_b, inv_mu, inv_ml, inv_mb = c[0], c[1], c[2], c[3], c[4], c[5]
-    t, tl_t, inv_tu, inv_tl, inv_ae, inv_su, inv_sl = c[6], c[7], c[8], c[9], c[10], c[11], c[12]
+    xu, vu, xl, vl, xb, vb, p_col, g_new = tbcm_lane(
+        (state[L.XU], state[L.VU], state[L.XL], state[L.VL], state[L.XB], state[L.VB]),
+        (state[L.X01], state[L.X02], state[L.LG], state[L.TU], state[L.TL],
+         state[L.KU], state[L.KL], state[L.KC], state[L.KB]),
+        (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]), g, ps, pe, False)
+    state[L.XU] = xu
+    state[L.VU] = vu
+    state[L.XL] = xl
+    state[L.VL] = vl
+    state[L.XB] = xb
+    state[L.VB] = vb
+    return p_col, g_new
 
-    du_, dl_, au, al, area_u, area_l = g
 
+@njit(cache=True, error_model="numpy", inline="always")
+def tbcm_lane(mass, body, coefs, geo, ps, pe, select):
+    """One TBCM step (T6-T13) on scalars: the mass states ``mass`` = (x_u, v_u, x_l, v_l,
+    x_b, v_b), the body-cover parameters ``body`` = (x01, x02, L_g, T_u, T_l, k_u, k_l, k_c,
+    k_b), the coefficients ``coefs`` of :func:`tbcm_coefficients` and the geometry ``geo``
+    (:func:`cover_geometry`), all tuples of floats; ``ps``, ``pe`` the pressures at the glottis.
+
+    The arithmetic of :func:`tbcm_advance`, with no memory of its own, so that the batched
+    kernel can run it across envs in vector registers
+    (:func:`larynx_env.vector.kernel.advance_block`) with the same results bit for bit.
+    ``select`` (a constant at each call site) picks the intraglottal pressures with every
+    case evaluated and selected (:func:`_intraglottal_pressures_sel`, for a loop across
+    envs) or with branches (:func:`_intraglottal_pressures_pre`, for one env): the same values.
+
+    Returns
+    -------
+    (x_u, v_u, x_l, v_l, x_b, v_b, p_col, g_new) : the updated mass states (m, m/s), the
+    mean contact pressure (Pa, T5) and the geometry of the updated state.
+    """
+    xu, vu, xl, vl, xb, vb = mass
+    x01, x02, lg, tu, tl, ku, kl, kc, kb = body
+    sq_u, sq_l, c_b, inv_mu, inv_ml, inv_mb, t, tl_t, inv_tu, inv_tl, inv_ae, inv_su, inv_sl = coefs
+    du_, dl_, au, al, area_u, area_l = geo
     # (T6) displacements from rest
     xhat_u = 0.5 * max(UPPER_REST_CLAMP, x02) - X_UCOL
     xhat_l = dl_ - X_LCOL
@@ -225,8 +289,12 @@ def tbcm_advance(state, ps, pe, c, g):
     fcu = -H_COL_F * ku * au * (ru + ETA_UCOL * ru * (ru * ru + ad_u * ad_u))
     fcl = -H_COL_F * kl * al * (rl + ETA_LCOL * rl * (rl * rl + ad_u * ad_u))
     # (T10, T11) aerodynamic driving forces
-    pu, pl = _intraglottal_pressures_pre(area_u, area_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae,
-                                         SEP_RATIO)
+    if select:
+        pu, pl = _intraglottal_pressures_sel(area_u, area_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae,
+                                             SEP_RATIO)
+    else:
+        pu, pl = _intraglottal_pressures_pre(area_u, area_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae,
+                                             SEP_RATIO)
     feu = (1.0 - au) * lg * tu * pu
     fel = (1.0 - al) * lg * tl * pl
     # (T12) accelerations
@@ -238,14 +306,7 @@ def tbcm_advance(state, ps, pe, c, g):
     hh = 0.5 * h * h
     xu_n = xu + h * vu + hh * acc_u
     xl_n = xl + h * vl + hh * acc_l
-    state[L.XU] = xu_n
-    state[L.VU] = vu + h * acc_u
-    state[L.XL] = xl_n
-    state[L.VL] = vl + h * acc_l
-    state[L.XB] = xb + h * vb + hh * acc_b
-    state[L.VB] = vb + h * acc_b
     g_new = geometry_pre(xu_n, xl_n, x01, x02, lg, inv_su, inv_sl)
     a_cont = lg * (tu * au + tl * al)                                              # (T5)
-    if a_cont > 0.0:
-        return (fcu + fcl) / a_cont, g_new
-    return 0.0, g_new
+    p_col = (fcu + fcl) / a_cont if a_cont > 0.0 else 0.0
+    return xu_n, vu + h * acc_u, xl_n, vl + h * acc_l, xb + h * vb + hh * acc_b, vb + h * acc_b, p_col, g_new

@@ -8,15 +8,18 @@ import numpy as np
 from numba import njit, prange
 
 from .. import layout as L
-from ..constants import C_AIR, R_GLOTTIS, R_LUNG, RHO
-from ..physics.flow import aspiration_noise, glottal_flow_pre, inverse_reduced_area, viscous_term
+from ..physics.flow import glottal_flow_pre, inverse_reduced_area, noise_lane, viscous_term
 from ..physics.kernel import advance, posture_check, sample_check, state_finite
 from ..physics.posture_model import (
-    collision_angles, posture_advance, posture_forces_pre, posture_joints, tissue_rates, vp_x,
+    collision_angles, posture_advance, posture_forces_pre, posture_joints, posture_step_pre, tissue_rates,
 )
-from ..physics.record import record_glottis, record_tracts
+from ..physics.record import record_sample
 from ..physics.rules import apply_rules
-from ..physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_advance, tbcm_coefficients
+from ..physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_coefficients, tbcm_lane
+from ..physics.tract import (
+    SOA_AE, SOA_AO, SOA_AX, SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_RA, SOA_RB, SOA_SHORT, SOA_SIZE,
+    boundary_coefficients, tracts_soa, tracts_soa_store,
+)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -47,154 +50,242 @@ def advance_batch(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
                                 use_noise[b], out[b])
 
 
+#: envs per lane group of :func:`advance_block`: the rows of its env-minor glottis array
+LANES = 8
+#: doubles per vector register (AVX2): a lane group's glottis steps a multiple of this many lanes
+VECTOR = 4
+
+# rows of the env-minor glottis array of :func:`_advance_lanes` (``h[row * LANES + lane]``)
+_XU, _VU, _XL, _VL, _XB, _VB = 0, 1, 2, 3, 4, 5                  # mass states (T13)
+_X01, _X02, _LG, _TU, _TL, _KU, _KL, _KC, _KB, _APGO = 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
+_C = 16                                                            # 13 rows: tbcm_coefficients
+_G = _C + N_TBCM_COEFS                                             # 6 rows: cover geometry
+_GM, _INV_AE, _INV_AS = _G + 6, _G + 7, _G + 8                     # viscous term, 1/A_e, 1/A*
+_NZ1, _NZ2, _NZW, _USE = _G + 9, _G + 10, _G + 11, _G + 12        # noise memory (N3), noise on
+_PS, _PE, _PSP, _PEM, _W = _G + 13, _G + 14, _G + 15, _G + 16, _G + 17   # this sample's inputs
+_U, _UG, _AG, _AM, _PCOL = _G + 18, _G + 19, _G + 20, _G + 21, _G + 22  # this sample's outputs
+_NROWS = _G + 23
+#: the mass states kept in the glottis array (state entries, in row order _XU.._VB)
+_MASS = (L.XU, L.VU, L.XL, L.VL, L.XB, L.VB)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _soa_params(tp, idx, n):
-    """Attenuations and reflection coefficients of the tracts of envs ``idx``, float64[n, m] each."""
-    m = idx.shape[0]
-    att = np.empty((n, m))
-    refl = np.zeros((n, m))
+def _load_posture(h, e, st, coef, gm, geo):
+    """Lane ``e``'s body-cover parameters and posture-step caches from env state ``st``."""
+    h[_X01 * LANES + e] = st[L.X01]
+    h[_X02 * LANES + e] = st[L.X02]
+    h[_LG * LANES + e] = st[L.LG]
+    h[_TU * LANES + e] = st[L.TU]
+    h[_TL * LANES + e] = st[L.TL]
+    h[_KU * LANES + e] = st[L.KU]
+    h[_KL * LANES + e] = st[L.KL]
+    h[_KC * LANES + e] = st[L.KC]
+    h[_KB * LANES + e] = st[L.KB]
+    h[_APGO * LANES + e] = st[L.A_PGO]
+    for i in range(N_TBCM_COEFS):
+        h[(_C + i) * LANES + e] = coef[e, i]
+    for i in range(6):
+        h[(_G + i) * LANES + e] = geo[e, i]
+    h[_GM * LANES + e] = gm[e]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _store_glottis(h, e, st):
+    """Lane ``e``'s mass states, noise memory and last-sample values back into env state ``st``."""
+    for i in range(6):
+        st[_MASS[i]] = h[i * LANES + e]
+    st[L.NZ_U1] = h[_NZ1 * LANES + e]
+    st[L.NZ_U2] = h[_NZ2 * LANES + e]
+    st[L.NZ_W1] = h[_NZW * LANES + e]
+    st[L.U_LAST] = h[_U * LANES + e]
+    st[L.P_COL] = h[_PCOL * LANES + e]
+    st[L.AM_LAST] = h[_AM * LANES + e]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _glottis_lanes(h, m):
+    """The glottis of lanes 0..m-1 for one sample (S2.4-S2.7): TBCM step, membranous area,
+    flow and aspiration noise, the single-env functions' arithmetic (:func:`tbcm_lane`,
+    :func:`glottal_flow_pre`, :func:`noise_lane`) on the env-minor rows of ``h``. The lanes
+    are independent and every row sits at a constant offset of the others, so LLVM runs
+    this loop in vector registers across envs (branches become selects)."""
     for e in range(m):
-        for j in range(n):
-            att[j, e] = tp[idx[e], L.TR_ATT + j]
-        for j in range(n - 1):
-            refl[j, e] = tp[idx[e], L.TR_REFL + j]
-    return att, refl
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _half_step(f, b, att, refl, j0, n):
-    """Junctions j0, j0 + 2, ... of a tract for every env of a block (W4, the expressions of
-    :func:`larynx_env.physics.tract._scatter`), env-minor arrays."""
-    m = f.shape[1]
-    for j in range(j0, n - 1, 2):
-        for e in range(m):                     # independent lanes: vectorised across envs
-            fa = att[j, e] * f[j, e]
-            ba = att[j + 1, e] * b[j + 1, e]
-            d = refl[j, e] * (fa - ba)
-            f[j + 1, e] = fa + d
-            b[j, e] = ba + d
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _half_step_shared(f, b, att, refl, j0, n):
-    """:func:`_half_step` for a block whose envs share one tract (``att``, ``refl`` 1-D):
-    the coefficients of a junction are loaded once for all envs (same arithmetic)."""
-    m = f.shape[1]
-    for j in range(j0, n - 1, 2):
-        r = refl[j]
-        a0 = att[j]
-        a1 = att[j + 1]
-        for e in range(m):
-            fa = a0 * f[j, e]
-            ba = a1 * b[j + 1, e]
-            d = r * (fa - ba)
-            f[j + 1, e] = fa + d
-            b[j, e] = ba + d
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _same_rows(tp, idx):
-    """Whether the tracts ``tp[idx]`` are one and the same (every parameter equal)."""
-    for e in range(1, idx.shape[0]):
-        for j in range(tp.shape[1]):
-            if tp[idx[e], j] != tp[idx[0], j]:
-                return False
-    return True
+        mass = (h[_XU * LANES + e], h[_VU * LANES + e], h[_XL * LANES + e], h[_VL * LANES + e],
+                h[_XB * LANES + e], h[_VB * LANES + e])
+        body = (h[_X01 * LANES + e], h[_X02 * LANES + e], h[_LG * LANES + e], h[_TU * LANES + e],
+                h[_TL * LANES + e], h[_KU * LANES + e], h[_KL * LANES + e], h[_KC * LANES + e],
+                h[_KB * LANES + e])
+        coefs = (h[_C * LANES + e], h[(_C + 1) * LANES + e], h[(_C + 2) * LANES + e], h[(_C + 3) * LANES + e],
+                 h[(_C + 4) * LANES + e], h[(_C + 5) * LANES + e], h[(_C + 6) * LANES + e],
+                 h[(_C + 7) * LANES + e], h[(_C + 8) * LANES + e], h[(_C + 9) * LANES + e],
+                 h[(_C + 10) * LANES + e], h[(_C + 11) * LANES + e], h[(_C + 12) * LANES + e])
+        geo = (h[_G * LANES + e], h[(_G + 1) * LANES + e], h[(_G + 2) * LANES + e],
+               h[(_G + 3) * LANES + e], h[(_G + 4) * LANES + e], h[(_G + 5) * LANES + e])
+        xu, vu, xl, vl, xb, vb, p_col, gn = tbcm_lane(mass, body, coefs, geo, h[_PS * LANES + e],
+                                                      h[_PE * LANES + e], True)               # (S2.4)
+        h[_XU * LANES + e] = xu
+        h[_VU * LANES + e] = vu
+        h[_XL * LANES + e] = xl
+        h[_VL * LANES + e] = vl
+        h[_XB * LANES + e] = xb
+        h[_VB * LANES + e] = vb
+        h[_G * LANES + e] = gn[0]
+        h[(_G + 1) * LANES + e] = gn[1]
+        h[(_G + 2) * LANES + e] = gn[2]
+        h[(_G + 3) * LANES + e] = gn[3]
+        h[(_G + 4) * LANES + e] = gn[4]
+        h[(_G + 5) * LANES + e] = gn[5]
+        am = max(0.0, min(gn[4], gn[5]))                                        # (S2.5, T4)
+        ag = am + h[_APGO * LANES + e]
+        ug = glottal_flow_pre(ag, h[_PSP * LANES + e], h[_PEM * LANES + e], h[_INV_AE * LANES + e],
+                              h[_INV_AS * LANES + e], h[_GM * LANES + e])      # (S2.6)
+        u1 = h[_NZ1 * LANES + e]
+        un, u0 = noise_lane(u1, h[_NZ2 * LANES + e], h[_NZW * LANES + e], ug, h[_W * LANES + e])  # (S2.7)
+        on = h[_USE * LANES + e] != 0.0
+        h[_U * LANES + e] = ug + un if on else ug
+        h[_NZ1 * LANES + e] = u0 if on else u1
+        h[_NZ2 * LANES + e] = u1 if on else h[_NZ2 * LANES + e]
+        h[_NZW * LANES + e] = h[_W * LANES + e] if on else h[_NZW * LANES + e]
+        h[_UG * LANES + e] = ug
+        h[_AG * LANES + e] = ag
+        h[_AM * LANES + e] = am
+        h[_PCOL * LANES + e] = p_col
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.physics.kernel.advance` for each.
 
-    The glottis of each env (posture, rules, body-cover model, flow, noise) runs the
-    single-env functions; at a posture sample the collision angles of all colliding envs
-    are iterated together (:func:`larynx_env.physics.posture_model.collision_angles`). The sub-
-    and supraglottal travelling waves of the block live in env-minor arrays
-    ``[section, env]``, so each junction update (W4-W6) runs over all envs of the block in
-    vector registers (with the coefficients loaded once per junction when the envs share
-    a tract). Every arithmetic expression is the single-env one, evaluated in the same
-    order, so each env's results are bit for bit those of ``advance`` (all envs must have
-    tracts with the same numbers of sections).
-    Arguments as :func:`advance_batch`; ``idx`` (int64[m]) selects the envs.
+    The envs run in lane groups of at most :data:`LANES` (:func:`_advance_lanes`). In a
+    group, each sample's glottis (TBCM, membranous area, flow, noise: S2.4-S2.7) runs across
+    the envs in vector registers (:func:`_glottis_lanes`, on an env-minor array); the posture
+    steps run env by env with the single-env functions, except that the collision angles of
+    the colliding envs are iterated together
+    (:func:`larynx_env.physics.posture_model.collision_angles`: their iterations
+    interleave); each env's tracts are stepped in their struct-of-arrays form, as
+    ``advance`` steps them. Every arithmetic expression is the single-env one, evaluated in
+    the same order, so each env's results are bit for bit those of ``advance``. Arguments as
+    :func:`advance_batch`; ``idx`` (int64[m]) selects the envs.
     """
+    for i in range(0, idx.shape[0], LANES):
+        _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
+                       idx[i:min(idx.shape[0], i + LANES)])
+
+
+@njit(inline="always", error_model="numpy")
+def _odd_row(wv, e, lanes):
+    """:func:`larynx_env.physics.tract.soa_half_step_odd`'s junctions on row ``e`` of ``wv``."""
+    for i in range(lanes):
+        fa = wv[e, SOA_AO + i] * wv[e, SOA_FO + i]
+        ba = wv[e, SOA_AX + i] * wv[e, SOA_BE + i + 1]
+        d = wv[e, SOA_RA + i] * (fa - ba)
+        wv[e, SOA_FE + i + 1] = fa + d
+        wv[e, SOA_BO + i] = ba + d
+
+
+@njit(inline="always", error_model="numpy")
+def _even_row(wv, e, lanes):
+    """:func:`larynx_env.physics.tract.soa_half_step_even`'s junctions on row ``e`` of ``wv``."""
+    for i in range(lanes):
+        fa = wv[e, SOA_AE + i] * wv[e, SOA_FE + i]
+        ba = wv[e, SOA_AO + i] * wv[e, SOA_BO + i]
+        d = wv[e, SOA_RB + i] * (fa - ba)
+        wv[e, SOA_FO + i] = fa + d
+        wv[e, SOA_BE + i] = ba + d
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
+    """:func:`advance_block` for at most :data:`LANES` envs."""
     m = idx.shape[0]
     n = pl.shape[1]
     hold = act.shape[1] == 1
-    ns = int(sub[idx[0], L.TR_N])
-    nu = int(sup[idx[0], L.TR_N])
-    att_s, refl_s = _soa_params(sub, idx, ns)
-    att_u, refl_u = _soa_params(sup, idx, nu)
-    shared = _same_rows(sub, idx) and _same_rows(sup, idx)     # the usual case: one vowel for all
-    att_s1, refl_s1 = att_s[:, 0].copy(), refl_s[:, 0].copy()
-    att_u1, refl_u1 = att_u[:, 0].copy(), refl_u[:, 0].copy()
-    f_s = np.empty((ns, m))
-    b_s = np.empty((ns, m))
-    f_u = np.empty((nu, m))
-    b_u = np.empty((nu, m))
-    k_s = np.empty(m)                          # (W5a) coefficient of u, per env
-    k_u = np.empty(m)
-    g_s = np.empty(m)                          # R_glottis * a_1
-    g_u = np.empty(m)
-    lung = np.empty(m)                         # R_lung * a_N (W5b)
-    lip = np.empty(m)                          # A_N / (rho c) (W7)
+    record = out.shape[1] > 0
+    wv = np.empty((m, SOA_SIZE))               # each env's tracts in struct-of-arrays form (tracts_soa)
+    short = np.empty(m, dtype=np.bool_)
+    e_s = np.empty(m, dtype=np.int64)          # lane of the last subglottal section pair
+    u0 = np.empty(m, dtype=np.int64)           # lane of the first supraglottal section pair
+    e_u = np.empty(m, dtype=np.int64)
+    be_s, be_u, p_sub, p_sup = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    k_s, g_s, lung = np.empty(m), np.empty(m), np.empty(m)
+    k_u, g_u, lip = np.empty(m), np.empty(m), np.empty(m)
     g1, g2, g3 = np.empty(m), np.empty(m), np.empty(m)
     l1, l2, l3 = np.empty(m), np.empty(m), np.empty(m)
     phi1, phi2, po = np.empty(m), np.empty(m), np.empty(m)
-    ae, inv_ae, inv_a_star = np.empty(m), np.empty(m), np.empty(m)
+    ae = np.empty(m)
     coef = np.empty((m, N_TBCM_COEFS))         # tbcm_coefficients of each env
     gm = np.empty(m)
     geo = np.empty((m, 6))                     # cover-mass geometry of each env's current state
     rates = np.empty((m, tissue.shape[1], 4))  # tissue quotients of each env (tissue_rates)
-    u = np.zeros(m)
+    h = np.zeros(_NROWS * LANES)               # the glottis of every env, env-minor (_glottis_lanes)
+    mp = min(LANES, (m + VECTOR - 1) // VECTOR * VECTOR)   # lanes stepped: whole vectors
+    kk = np.empty(m, dtype=np.int64)           # 1-based index of each env's last sample
     live = np.ones(m, dtype=np.bool_)
     fail = np.zeros(m, dtype=np.bool_)        # a posture step of this sample was not finite
     for e in range(m):
         g = idx[e]
         st, ps, pu = states[g], sub[g], sup[g]
-        for j in range(ns):
-            f_s[j, e] = st[L.F_SUB + j]
-            b_s[j, e] = st[L.B_SUB + j]
-        for j in range(nu):
-            f_u[j, e] = st[L.F_SUP + j]
-            b_u[j, e] = st[L.B_SUP + j]
-        k_s[e] = ps[L.TR_SIGN] * RHO * C_AIR / ps[L.TR_A1]
-        k_u[e] = pu[L.TR_SIGN] * RHO * C_AIR / pu[L.TR_A1]
-        g_s[e] = R_GLOTTIS * att_s[0, e]
-        g_u[e] = R_GLOTTIS * att_u[0, e]
-        lung[e] = R_LUNG * att_s[ns - 1, e]
-        lip[e] = pu[L.TR_AREA + nu - 1] / (RHO * C_AIR)
+        ns = int(ps[L.TR_N])
+        nu = int(pu[L.TR_N])
+        w = wv[e]
+        w[:] = tracts_soa(st[L.F_SUB:L.F_SUB + L.NMAX], st[L.B_SUB:L.B_SUB + L.NMAX], ps,
+                          st[L.F_SUP:L.F_SUP + L.NMAX], st[L.B_SUP:L.B_SUP + L.NMAX], pu)
+        e_s[e] = ns // 2 - 1
+        u0[e] = ns // 2
+        e_u[e] = ns // 2 + nu // 2 - 1
+        short[e] = ns // 2 + nu // 2 <= SOA_SHORT
+        be_s[e], be_u[e] = w[SOA_BE], w[SOA_BE + u0[e]]
+        p_sub[e] = be_s[e] + w[SOA_FE]
+        p_sup[e] = be_u[e] + w[SOA_FE + u0[e]]
+        k_s[e], g_s[e], lung[e], _ = boundary_coefficients(ps)
+        k_u[e], g_u[e], _, lip[e] = boundary_coefficients(pu)
         g1[e], g2[e], g3[e] = pu[L.TR_G1], pu[L.TR_G2], pu[L.TR_G3]
         l1[e], l2[e], l3[e] = pu[L.TR_L1], pu[L.TR_L2], pu[L.TR_L3]
         phi1[e], phi2[e], po[e] = st[L.PHI1], st[L.PHI2], st[L.PO]
-        ae[e], inv_ae[e] = pu[L.TR_A1], 1.0 / pu[L.TR_A1]
-        inv_a_star[e] = inverse_reduced_area(pu[L.TR_A1], ps[L.TR_A1])
+        ae[e] = pu[L.TR_A1]
+        h[_INV_AE * LANES + e] = 1.0 / pu[L.TR_A1]
+        h[_INV_AS * LANES + e] = inverse_reduced_area(pu[L.TR_A1], ps[L.TR_A1])
+        h[_USE * LANES + e] = 1.0 if use_noise[g] else 0.0
+        for i in range(6):
+            h[i * LANES + e] = st[_MASS[i]]
+        h[_NZ1 * LANES + e] = st[L.NZ_U1]
+        h[_NZ2 * LANES + e] = st[L.NZ_U2]
+        h[_NZW * LANES + e] = st[L.NZ_W1]
+        h[_U * LANES + e] = st[L.U_LAST]
+        h[_PCOL * LANES + e] = st[L.P_COL]
+        h[_AM * LANES + e] = st[L.AM_LAST]
+        kk[e] = int(st[L.N_SAMPLE])
         _posture_caches(st, e, ae[e], coef, gm, geo)
+        _load_posture(h, e, st, coef, gm, geo)
         rates[e] = tissue_rates(tissue[g])
         status[g] = -1
+    for e in range(m, mp):                     # padding lanes: lane 0's glottis, held inputs
+        for r in range(_NROWS):
+            h[r * LANES + e] = h[r * LANES]
     pf = np.zeros((m, 5))                      # posture forces of this sample's posture steps
     posture = np.zeros(m, dtype=np.bool_)
     col = np.zeros(m, dtype=np.int64)          # envs whose vocal processes collide ...
     col_th, col_xi, col_out = np.empty(m), np.empty(m), np.empty(m)
-    th_c = np.empty(m)
     for s in range(n):
-        # posture steps (S2.2): forces of every env, then the collision angles of the
-        # colliding ones together (their iterations interleave), then the joints
+        # posture steps (S2.2); the collision angles of the colliding envs are iterated
+        # together (their iterations interleave), between their forces and their joints
         ncol = 0
         for e in range(m):
             posture[e] = False
             if not live[e]:
                 continue
-            g = idx[e]
-            st = states[g]
-            k = int(st[L.N_SAMPLE]) + 1
-            st[L.N_SAMPLE] = k
-            if k % 5 == 0:
+            kk[e] += 1
+            if kk[e] % 5 == 0:
+                g = idx[e]
+                st = states[g]
                 a = act[g, 0] if hold else act[g, s]
                 posture[e] = True
-                pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4] = posture_forces_pre(st, tissue[g], rates[e],
-                                                                                      a)
-                th_c[e] = st[L.THETA]
-                if st[L.X02] <= 0.0:           # vp_x of this state (P1)
+                if st[L.X02] > 0.0:            # vp_x of this state (P1): no collision, the whole step
+                    posture_step_pre(st, tissue[g], rates[e], a)
+                    _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
+                else:
+                    pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4] = posture_forces_pre(
+                        st, tissue[g], rates[e], a)
                     col[ncol] = e
                     col_th[ncol] = st[L.THETA]
                     col_xi[ncol] = st[L.XI]
@@ -202,86 +293,89 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
         if ncol > 0:
             collision_angles(col_th[:ncol], col_xi[:ncol], col_out[:ncol])
             for q in range(ncol):
-                th_c[col[q]] = col_out[q]
-        # glottis of every env (S2.2-S2.7)
+                e = col[q]
+                g = idx[e]
+                st = states[g]
+                a = act[g, 0] if hold else act[g, s]
+                posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4], True, col_out[q])
+                _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
+        for e in range(m):
+            h[_W * LANES + e] = noise_w[idx[e], s]
+            h[_PSP * LANES + e] = be_s[e]                                         # (S2.3, W7)
+            h[_PEM * LANES + e] = be_u[e]
+            h[_PS * LANES + e] = p_sub[e]
+            h[_PE * LANES + e] = p_sup[e]
+        # glottis of every env (S2.4-S2.7), across envs; the padding lanes step lane 0's
+        # inputs from their own state (their results are not used)
+        _glottis_lanes(h, mp)
+        # both tracts of each env (S2.8: first half-step, W5a-c, second half-step), as advance
         for e in range(m):
             if not live[e]:
                 continue
             g = idx[e]
-            st = states[g]
-            if posture[e]:
-                a = act[g, 0] if hold else act[g, s]
-                posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4],
-                               st[L.X02] <= 0.0, th_c[e])
-                apply_rules(st, vf[g], a[4])
-                _posture_caches(st, e, ae[e], coef, gm, geo)
-                if not posture_check(st):
-                    fail[e] = True
-            ps_plus = b_s[0, e]
-            pe_minus = b_u[0, e]
-            p_col, gn = tbcm_advance(st, ps_plus + f_s[0, e], pe_minus + f_u[0, e], coef[e],
-                                     (geo[e, 0], geo[e, 1], geo[e, 2], geo[e, 3], geo[e, 4], geo[e, 5]))
-            geo[e, 0], geo[e, 1], geo[e, 2], geo[e, 3], geo[e, 4], geo[e, 5] = gn
-            am = max(0.0, min(gn[4], gn[5]))
-            ag = am + st[L.A_PGO]
-            ug = glottal_flow_pre(ag, ps_plus, pe_minus, inv_ae[e], inv_a_star[e], gm[e])
-            ue = ug
-            if use_noise[g]:
-                ue += aspiration_noise(st, ug, noise_w[g, s])
-            u[e] = ue
-            st[L.U_LAST] = ue
-            st[L.P_COL] = p_col
-            st[L.AM_LAST] = am
-            o = out[g]
-            if o.shape[0] > 0:
-                record_glottis(o, s, ag, am, st[L.A_PGO], ue, ug, st[L.XU], st[L.XL], st[L.XB], st[L.STRAIN],
-                               st[L.X02], p_col, pl[g, s])
-        # both tracts of every env (S2.8: W5, W6), across envs
-        for e in range(m):
-            f_s[0, e] = k_s[e] * u[e] + g_s[e] * b_s[0, e]
-            f_u[0, e] = k_u[e] * u[e] + g_u[e] * b_u[0, e]
-        if shared:
-            _half_step_shared(f_s, b_s, att_s1, refl_s1, 1, ns)
-            _half_step_shared(f_u, b_u, att_u1, refl_u1, 1, nu)
-        else:
-            _half_step(f_s, b_s, att_s, refl_s, 1, ns)
-            _half_step(f_u, b_u, att_u, refl_u, 1, nu)
-        for e in range(m):
-            b_s[ns - 1, e] = pl[idx[e], s] + lung[e] * f_s[ns - 1, e]
-            b_u[nu - 1, e] = g2[e] * phi2[e] + g1[e] * phi1[e] + g3[e] * b_u[nu - 1, e]
-        if shared:
-            _half_step_shared(f_s, b_s, att_s1, refl_s1, 0, ns)
-            _half_step_shared(f_u, b_u, att_u1, refl_u1, 0, nu)
-        else:
-            _half_step(f_s, b_s, att_s, refl_s, 0, ns)
-            _half_step(f_u, b_u, att_u, refl_u, 0, nu)
-        for e in range(m):
+            u = h[_U * LANES + e]
+            b_end = wv[e, SOA_BO + e_u[e]]
+            if short[e]:
+                _odd_row(wv, e, SOA_SHORT)
+            else:
+                _odd_row(wv, e, L.NMAX - 1)
+            fe_s = k_s[e] * u + g_s[e] * be_s[e]
+            fe_u = k_u[e] * u + g_u[e] * be_u[e]
+            wv[e, SOA_FE] = fe_s
+            wv[e, SOA_FE + u0[e]] = fe_u
+            wv[e, SOA_BO + e_s[e]] = pl[g, s] + lung[e] * wv[e, SOA_FO + e_s[e]]
+            wv[e, SOA_BO + e_u[e]] = g2[e] * phi2[e] + g1[e] * phi1[e] + g3[e] * b_end
+            if short[e]:
+                _even_row(wv, e, SOA_SHORT)
+            else:
+                _even_row(wv, e, L.NMAX)
+            be_s[e] = wv[e, SOA_BE]
+            be_u[e] = wv[e, SOA_BE + u0[e]]
             po[e] = l2[e] * phi2[e] + l1[e] * phi1[e] + l3[e] * po[e]
             phi2[e] = phi1[e]
-            phi1[e] = f_u[nu - 1, e]
-        for e in range(m):
-            if not live[e]:
-                continue
-            g = idx[e]
-            st = states[g]
-            o = out[g]
-            p_sub = b_s[0, e] + f_s[0, e]
-            p_sup = b_u[0, e] + f_u[0, e]
-            u_lips = lip[e] * (f_u[nu - 1, e] - b_u[nu - 1, e])
-            if o.shape[0] > 0:
-                record_tracts(o, s, po[e], p_sub, p_sup, u_lips)
-            ag = st[L.AM_LAST] + st[L.A_PGO]
-            if fail[e] or not sample_check(st[L.XU], u[e], st[L.P_COL], ag, po[e], p_sub, p_sup, u_lips):
+            phi1[e] = wv[e, SOA_FO + e_u[e]]
+            p_sub[e] = be_s[e] + fe_s
+            p_sup[e] = be_u[e] + fe_u
+            u_lips = lip[e] * (phi1[e] - wv[e, SOA_BO + e_u[e]])                 # (W7)
+            if record:
+                record_sample(out[g], s, h[_AG * LANES + e], h[_AM * LANES + e], h[_APGO * LANES + e], u,
+                              h[_UG * LANES + e], po[e], p_sub[e], p_sup[e], h[_XU * LANES + e],
+                              h[_XL * LANES + e], h[_XB * LANES + e], states[g, L.STRAIN], states[g, L.X02],
+                              h[_PCOL * LANES + e], u_lips, pl[g, s])
+            if fail[e] or not sample_check(h[_XU * LANES + e], u, h[_PCOL * LANES + e], h[_AG * LANES + e],
+                                           po[e], p_sub[e], p_sup[e], u_lips):
                 status[g] = s                  # stop this env here, as advance returns
                 live[e] = False
-                _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu)
-                u[e] = 0.0
+                _store_lane(states[g], h, wv, phi1, phi2, po, kk, e, sub[g], sup[g])
     for e in range(m):
         if live[e]:
             st = states[idx[e]]
-            _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu)
+            _store_lane(st, h, wv, phi1, phi2, po, kk, e, sub[idx[e]], sup[idx[e]])
             if n > 0 and not state_finite(st):
                 status[idx[e]] = n - 1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _posture_done(st, h, e, vf, a_ta, ae, coef, gm, geo, fail):
+    """After lane ``e``'s posture step: the rules (R1-R11), the posture-step caches into the
+    glottis array, and the posture check (which, like the caches, reads the mass states)."""
+    apply_rules(st, vf, a_ta)
+    for i in range(6):
+        st[_MASS[i]] = h[i * LANES + e]
+    _posture_caches(st, e, ae, coef, gm, geo)
+    _load_posture(h, e, st, coef, gm, geo)
+    if not posture_check(st):
+        fail[e] = True
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _store_lane(st, h, wv, phi1, phi2, po, kk, e, ps, pu):
+    """Everything lane ``e`` of :func:`_advance_lanes` holds back into env state ``st``."""
+    st[L.N_SAMPLE] = kk[e]
+    _store_glottis(h, e, st)
+    tracts_soa_store(wv[e], st[L.F_SUB:L.F_SUB + L.NMAX], st[L.B_SUB:L.B_SUB + L.NMAX], int(ps[L.TR_N]),
+                     st[L.F_SUP:L.F_SUP + L.NMAX], st[L.B_SUP:L.B_SUP + L.NMAX], int(pu[L.TR_N]))
+    st[L.PHI1], st[L.PHI2], st[L.PO] = phi1[e], phi2[e], po[e]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -290,17 +384,6 @@ def _posture_caches(st, e, ae, coef, gm, geo):
     tbcm_coefficients(st, ae, coef[e])
     gm[e] = viscous_term(st[L.TG])
     geo[e, 0], geo[e, 1], geo[e, 2], geo[e, 3], geo[e, 4], geo[e, 5] = cover_geometry(st, coef[e])
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _store_waves(st, f_s, b_s, f_u, b_u, phi1, phi2, po, e, ns, nu):
-    for j in range(ns):
-        st[L.F_SUB + j] = f_s[j, e]
-        st[L.B_SUB + j] = b_s[j, e]
-    for j in range(nu):
-        st[L.F_SUP + j] = f_u[j, e]
-        st[L.B_SUP + j] = b_u[j, e]
-    st[L.PHI1], st[L.PHI2], st[L.PO] = phi1[e], phi2[e], po[e]
 
 
 #: status of an env whose recorded outputs are not all finite while its state stayed
@@ -312,27 +395,25 @@ NONFINITE = -2
 @njit(cache=True, parallel=True, error_model="numpy")
 def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
     """:func:`advance_batch` with the active envs cut into blocks of ``block`` (blocks in
-    parallel). In a block, the envs whose vocal processes collide at the start (x02 <= 0)
-    are stepped together by :func:`advance_block` (their collision iterations interleave),
-    the others one by one by :func:`larynx_env.physics.kernel.advance` (whose sample-to-sample
-    chain is the shorter). Equal to ``advance_batch`` bit for bit, statuses included."""
+    parallel). A block runs its envs in lane groups of :data:`VECTOR` (:func:`advance_block`:
+    the glottis of the group in vector registers, the collision iterations of its colliding
+    envs interleaved); a last env left alone runs the single-env kernel
+    :func:`larynx_env.physics.kernel.advance` (faster for one env). Equal to
+    ``advance_batch`` bit for bit, statuses included."""
     for b in range(states.shape[0]):
         status[b] = -1
     idx = np.flatnonzero(active)
     nb = (idx.shape[0] + block - 1) // block
     for ib in prange(nb):
         sel = idx[ib * block:min(idx.shape[0], (ib + 1) * block)]
-        col = np.empty(sel.shape[0], dtype=np.int64)
-        ncol = 0
-        for g in sel:
-            if states[g, L.X02] <= 0.0:
-                col[ncol] = g
-                ncol += 1
-            else:
+        for i in range(0, sel.shape[0], VECTOR):
+            grp = sel[i:min(sel.shape[0], i + VECTOR)]
+            if grp.shape[0] == 1:
+                g = grp[0]
                 status[g] = advance(states[g], tissue[g], vf[g], sub[g], sup[g], act[g], pl[g], noise_w[g],
                                     use_noise[g], out[g])
-        if ncol > 0:
-            advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, col[:ncol])
+            else:
+                _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, grp)
 
 
 def block_size(num_active: int, threads: int, max_block: int = 64) -> int:
