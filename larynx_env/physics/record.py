@@ -44,4 +44,3 @@ def record_sample(o, s, ag, am, a_pgo, u, ug, po, p_sub, p_sup, xu, xl, xb, stra
     """All ``N_OUT`` columns of sample ``s``."""
     record_glottis(o, s, ag, am, a_pgo, u, ug, xu, xl, xb, strain, x02, p_col, pl)
     record_tracts(o, s, po, p_sub, p_sup, u_lips)
-
