@@ -47,6 +47,7 @@ from larynx_env.physics.posture_model import (  # noqa: E402
 from larynx_env.physics.rules import apply_rules  # noqa: E402
 from larynx_env.simulator import Simulator, onset_ramp  # noqa: E402
 from larynx_env.physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_advance, tbcm_coefficients  # noqa: E402
+from larynx_env.vector.kernel import VECTOR, advance_block, glottis_step, lane_array, load_lane  # noqa: E402
 from larynx_env.physics.tract import (  # noqa: E402
     SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_SHORT, boundary_coefficients, soa_half_step_even, soa_half_step_odd, tracts_soa,
 )
@@ -340,6 +341,25 @@ def _part_check(xu, u, pc, ag, po, psub, psup, ul):
     return c
 
 
+@njit(cache=True)
+def _part_glottis_lanes(h0, m, psub, psup, w):
+    """The batched kernel's glottis (TBCM, area, flow, noise) of a lane group of ``m`` envs
+    in vector registers (``larynx_env.vector.kernel.glottis_step``), on the inputs of one env."""
+    h = h0.copy()
+    ps, pe, psp, pem, wn = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    acc = 0.0
+    for s in range(psub.shape[0]):
+        for e in range(m):
+            ps[e] = psub[s]
+            pe[e] = psup[s]
+            psp[e] = 0.5 * psub[s]
+            pem[e] = 0.5 * psup[s]
+            wn[e] = w[s]
+        glottis_step(h, m, ps, pe, psp, pem, wn)
+        acc += h[0]
+    return acc
+
+
 def _phonating(act, vowel="i"):
     sim = Simulator(vowel, noise=True, seed=0)
     sim.reset(act)
@@ -375,6 +395,21 @@ def profile(rounds: int = 20, seconds: float = 0.1) -> dict:
         o = out if record else np.empty((0, L.N_OUT))
         return lambda: advance(state.copy(), sim.tissue, sim.vf, sim.sub, sim.sup, r, pl, w, True, o)
 
+    # the batched kernel's lane group: VECTOR copies of the env (times below are per env)
+    m = VECTOR
+    h0 = lane_array()
+    coef, gm, geo = np.empty((m, N_TBCM_COEFS)), np.empty(m), np.empty((m, 6))
+    for e in range(m):
+        load_lane(h0, e, s0, sim.sub, sim.sup, True, coef, gm, geo)
+    rep = lambda a: np.repeat(a[None], m, axis=0)          # noqa: E731
+    b_states, b_tissue, b_vf, b_sub, b_sup = rep(s0), rep(sim.tissue), rep(sim.vf), rep(sim.sub), rep(sim.sup)
+    b_act, b_pl, b_w = rep(row), rep(pl), rep(w)
+    b_use, b_out, b_status = np.ones(m, dtype=bool), np.empty((m, L.N_OUT, n)).transpose(0, 2, 1), np.empty(m, np.int64)
+    b_idx = np.arange(m)
+
+    def lane_group():
+        advance_block(b_states.copy(), b_tissue, b_vf, b_sub, b_sup, b_act, b_pl, b_w, b_use, b_out, b_status, b_idx)
+
     parts = {
         "kelvin": lambda: _part_posture(s0, sim.tissue, act, sim.vf, n_post, 0),
         "collision": lambda: _part_posture(s0, sim.tissue, act, sim.vf, n_post, 1),
@@ -394,6 +429,8 @@ def profile(rounds: int = 20, seconds: float = 0.1) -> dict:
         "full kernel, record": full(True),
         "full kernel, no record": full(False),
         "full kernel, colliding posture": full(True, s_c, row_c),
+        "lanes: glottis": lambda: _part_glottis_lanes(h0, m, cols["psub"], cols["psup"], w),
+        "lanes: full kernel, record": lane_group,
     }
     everything = {**parts, **extra}
     for f in everything.values():
@@ -403,6 +440,8 @@ def profile(rounds: int = 20, seconds: float = 0.1) -> dict:
         for k, f in everything.items():
             best[k] = min(best[k], _timed(f))
     ns = {k: 1e9 * v / n for k, v in best.items()}
+    for k in ("lanes: glottis", "lanes: full kernel, record"):
+        ns[k] /= m                               # per env of the lane group
     tp = core_throughput()
     floors = {}
     for k, o in OPS.items():
@@ -426,7 +465,7 @@ def profile(rounds: int = 20, seconds: float = 0.1) -> dict:
         "ns_per_sample": ns, "sum_of_parts_ns": total_parts,
         "overlap_ns": ns["full kernel, record"] - total_parts,
         "floor_ns": floors, "floor_total_ns": sum(floors[k] for k in OPS), "chain_floor_ns": chain,
-        "core_ns_per_op": tp,
+        "core_ns_per_op": tp, "lanes": m,
     }
 
 
@@ -464,6 +503,12 @@ def markdown(doc: dict) -> str:
         lines.append(f"| **{k}** | **{ns[k]:.1f}** | {kf:.1f} | {ns[k] / kf:.1f} |")
     k = "full kernel, colliding posture"
     lines.append(f"| ({k}) | {ns[k]:.1f} | | |")
+    if "lanes: glottis" in ns:
+        single = ns["tbcm"] + ns["flow"] + ns["noise"]
+        lines.append(f"| batched kernel, lane group of {doc.get('lanes', 4)} envs, per env: glottis (TBCM, flow, noise) "
+                     f"| {ns['lanes: glottis']:.1f} | | ({single:.1f} for one env above) |")
+        lines.append(f"| batched kernel, lane group of {doc.get('lanes', 4)} envs, per env: full kernel, record "
+                     f"| {ns['lanes: full kernel, record']:.1f} | | |")
     tp = doc["core_ns_per_op"]
     lines.append("")
     lines.append(f"Core throughput measured in the same run (ns per independent operation): "

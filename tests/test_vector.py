@@ -261,3 +261,53 @@ def test_sb3_adapter_matches_dummy_vec_env_and_trains(tmp_path):
     model.save(tmp_path / "m.zip")
     assert (tmp_path / "m.zip").exists()
     native.close()
+
+
+def test_lane_glottis_equals_single_env_functions():
+    """The lane group's glottis (vector registers across envs) gives, lane by lane, the
+    single-env kernel's TBCM step, flow and noise bit for bit, for envs in different
+    states (one colliding) and pressures that open and close the glottis."""
+    from larynx_env.physics.flow import aspiration_noise, glottal_flow_pre, inverse_reduced_area, viscous_term
+    from larynx_env.physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_advance, tbcm_coefficients
+    from larynx_env.vector import kernel as K
+    from larynx_env.vector.kernel import LANES, glottis_step, lane_array, load_lane
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 3)
+    venv.reset(seed=4)
+    rng = np.random.default_rng(3)
+    for _ in range(8):
+        a = rng.uniform(0, 1, (3, 5)).astype(np.float32)
+        a[2] = (1.0, 1.0, 0.0, 0.3, 0.3)
+        venv.step(a)
+    m = 3
+    states = venv._states.copy()
+    h = lane_array()
+    coef, gm, geo = np.empty((m, N_TBCM_COEFS)), np.empty(m), np.empty((m, 6))
+    use = (True, False, True)
+    for e in range(m):
+        load_lane(h, e, states[e], venv._sub[e], venv._sup[e], use[e], coef, gm, geo)
+    ref = states.copy()
+    c = np.empty((m, N_TBCM_COEFS))
+    g = []
+    for e in range(m):
+        tbcm_coefficients(ref[e], venv._sup[e, L.TR_A1], c[e])
+        g.append(cover_geometry(ref[e], c[e]))
+    n_open = 0
+    for s in range(200):
+        ps = rng.uniform(-500, 2500, m)
+        pe = rng.uniform(-300, 300, m)
+        psp, pem, w = 0.5 * ps, 0.5 * pe, rng.standard_normal(m)
+        glottis_step(h, m, ps, pe, psp, pem, w)
+        for e in range(m):
+            st = ref[e]
+            p_col, g[e] = tbcm_advance(st, ps[e], pe[e], c[e], g[e])
+            am = max(0.0, min(g[e][4], g[e][5]))
+            n_open += am > 0.0
+            ae, a_s = venv._sup[e, L.TR_A1], venv._sub[e, L.TR_A1]
+            ug = glottal_flow_pre(am + st[L.A_PGO], psp[e], pem[e], 1.0 / ae, inverse_reduced_area(ae, a_s),
+                                  viscous_term(st[L.TG]))
+            u = ug + aspiration_noise(st, ug, w[e]) if use[e] else ug
+            lane = h.reshape(-1, LANES)[:, e]
+            assert lane[:6].tolist() == [st[L.XU], st[L.VU], st[L.XL], st[L.VL], st[L.XB], st[L.VB]]
+            assert lane[K._U] == u and lane[K._PCOL] == p_col
+            assert [lane[K._NZ1], lane[K._NZ2], lane[K._NZW]] == [st[L.NZ_U1], st[L.NZ_U2], st[L.NZ_W1]]
+    assert 0 < n_open < 200 * m                            # both open and closed samples

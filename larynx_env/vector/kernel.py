@@ -89,6 +89,46 @@ def _load_posture(h, e, st, coef, gm, geo):
     h[_GM * LANES + e] = gm[e]
 
 
+def lane_array() -> np.ndarray:
+    """A zeroed glottis array of a lane group (the ``h`` of :func:`load_lane`, :func:`glottis_step`)."""
+    return np.zeros(_NROWS * LANES)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def load_lane(h, e, st, sub, sup, use_noise, coef, gm, geo):
+    """Lane ``e`` of the glottis array ``h`` (float64[_NROWS * LANES]) from env state ``st``
+    with tracts ``sub``, ``sup``: mass states, noise memory, last-sample values, the tract
+    constants of the flow and the posture-step caches (``coef``, ``gm``, ``geo``: rows ``e``
+    of the caller's per-lane arrays)."""
+    h[_INV_AE * LANES + e] = 1.0 / sup[L.TR_A1]
+    h[_INV_AS * LANES + e] = inverse_reduced_area(sup[L.TR_A1], sub[L.TR_A1])
+    h[_USE * LANES + e] = 1.0 if use_noise else 0.0
+    for i in range(6):
+        h[i * LANES + e] = st[_MASS[i]]
+    h[_NZ1 * LANES + e] = st[L.NZ_U1]
+    h[_NZ2 * LANES + e] = st[L.NZ_U2]
+    h[_NZW * LANES + e] = st[L.NZ_W1]
+    h[_U * LANES + e] = st[L.U_LAST]
+    h[_PCOL * LANES + e] = st[L.P_COL]
+    h[_AM * LANES + e] = st[L.AM_LAST]
+    _posture_caches(st, e, sup[L.TR_A1], coef, gm, geo)
+    _load_posture(h, e, st, coef, gm, geo)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def glottis_step(h, m, ps, pe, ps_plus, pe_minus, w):
+    """One sample's glottis of lanes 0..m-1 of ``h`` (:func:`_glottis_lanes`) with the given
+    pressures at the glottis, incident waves and noise draw (float64[m] each), as
+    :func:`_advance_lanes` steps it: for profiles of the lane groups."""
+    for e in range(m):
+        h[_PS * LANES + e] = ps[e]
+        h[_PE * LANES + e] = pe[e]
+        h[_PSP * LANES + e] = ps_plus[e]
+        h[_PEM * LANES + e] = pe_minus[e]
+        h[_W * LANES + e] = w[e]
+    _glottis_lanes(h, m)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _store_glottis(h, e, st):
     """Lane ``e``'s mass states, noise memory and last-sample values back into env state ``st``."""
@@ -243,20 +283,8 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
         l1[e], l2[e], l3[e] = pu[L.TR_L1], pu[L.TR_L2], pu[L.TR_L3]
         phi1[e], phi2[e], po[e] = st[L.PHI1], st[L.PHI2], st[L.PO]
         ae[e] = pu[L.TR_A1]
-        h[_INV_AE * LANES + e] = 1.0 / pu[L.TR_A1]
-        h[_INV_AS * LANES + e] = inverse_reduced_area(pu[L.TR_A1], ps[L.TR_A1])
-        h[_USE * LANES + e] = 1.0 if use_noise[g] else 0.0
-        for i in range(6):
-            h[i * LANES + e] = st[_MASS[i]]
-        h[_NZ1 * LANES + e] = st[L.NZ_U1]
-        h[_NZ2 * LANES + e] = st[L.NZ_U2]
-        h[_NZW * LANES + e] = st[L.NZ_W1]
-        h[_U * LANES + e] = st[L.U_LAST]
-        h[_PCOL * LANES + e] = st[L.P_COL]
-        h[_AM * LANES + e] = st[L.AM_LAST]
         kk[e] = int(st[L.N_SAMPLE])
-        _posture_caches(st, e, ae[e], coef, gm, geo)
-        _load_posture(h, e, st, coef, gm, geo)
+        load_lane(h, e, st, ps, pu, use_noise[g], coef, gm, geo)
         rates[e] = tissue_rates(tissue[g])
         status[g] = -1
     for e in range(m, mp):                     # padding lanes: lane 0's glottis, held inputs
