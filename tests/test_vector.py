@@ -105,6 +105,7 @@ def test_block_kernel_equals_per_env_kernel():
     B, n = 7, venv._n
     s0 = venv._states.copy()
     assert s0[0, L.X02] <= 0.0
+    s0[1, L.N_SAMPLE] += 2                                # another posture phase than the others
     s0[5, L.XU] = np.nan                                  # diverges at its first sample
     s0[6, L.PO] = np.inf                                  # bounded x_u, U; non-finite radiation state
     pl = np.full((B, n), 1200.0)
@@ -311,3 +312,41 @@ def test_lane_glottis_equals_single_env_functions():
             assert lane[K._U] == u and lane[K._PCOL] == p_col
             assert [lane[K._NZ1], lane[K._NZ2], lane[K._NZW]] == [st[L.NZ_U1], st[L.NZ_U2], st[L.NZ_W1]]
     assert 0 < n_open < 200 * m                            # both open and closed samples
+
+
+def test_lane_posture_steps_equal_per_env_kernel():
+    """Lane groups whose envs share their posture phase step the posture across the group
+    (Kelvin tissues, joints, rules and caches in vector registers): bit for bit the
+    single-env kernel, with held and per-sample activations and with two phases in a block
+    (the block is ordered by phase)."""
+    from larynx_env.vector.kernel import advance_batch, advance_blocks
+    B = 8
+    venv = LarynxVectorEnv("Larynx/PitchTarget-v0", B)
+    venv.reset(seed=6)
+    rng = np.random.default_rng(5)
+    for _ in range(12):
+        venv.step(rng.uniform(0.2, 0.8, (B, 5)).astype(np.float32))
+    s0 = venv._states.copy()
+    assert (s0[:, L.X02] > 0.0).all()                     # no collision: every group can step together
+    n = venv._n
+    pl = np.full((B, n), 900.0)
+    w = rng.standard_normal((B, n))
+    use = np.ones(B, dtype=np.bool_)
+    active = np.ones(B, dtype=np.bool_)
+    held = rng.uniform(0, 1, (B, 1, 5))
+    ramp = held + np.linspace(0, 0.3, n)[None, :, None]
+    shifted = s0.copy()
+    shifted[1::2, L.N_SAMPLE] += 3                        # half the envs at another phase
+    for start in (s0, shifted):
+        for act in (held, ramp):
+            results = []
+            for blocks in (None, 8, 4):
+                st, out, status = start.copy(), np.zeros((B, L.N_OUT, n)), np.full(B, -1, dtype=np.int64)
+                args = (st, venv._tissue, venv._vf, venv._sub, venv._sup, act, pl, w, use, out.transpose(0, 2, 1),
+                        status, active)
+                advance_batch(*args) if blocks is None else advance_blocks(*args, blocks)
+                results.append((st, out, status))
+            for st, out, status in results[1:]:
+                assert np.array_equal(st, results[0][0])
+                assert np.array_equal(out, results[0][1])
+                assert (status == -1).all() and (results[0][2] == -1).all()

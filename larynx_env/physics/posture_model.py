@@ -258,8 +258,6 @@ def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
     er, der = state[L.EPS_R], state[L.DEPS_R]
 
     # 3. CAJ (P7-P9, P12-P14)
-    kx = KX0 * (1.0 + KXY_QUAD * xi * xi + KXY_QUART * _quartic_gate(xi, KXY_SMAX))
-    ky = KY0 * (1.0 + KXY_QUAD * psi * psi + KXY_QUART * _quartic_gate(psi, KXY_SMAX))
     kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
     fxc = 0.0
     fyc = 0.0
@@ -275,18 +273,31 @@ def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
         fxc = tp * (-_DX0 * np.cos(th) + Y_CAJ * np.sin(th))
         fyc = tp * (-Y_CAJ * np.cos(th) - _DX0 * np.sin(th))
         tqc = tp * R_CAJ
+    (state[L.XI], state[L.DXI], state[L.PSI], state[L.DPSI], state[L.THETA], state[L.DTHETA],
+     state[L.EPS_T], state[L.DEPS_T], state[L.EPS_R], state[L.DEPS_R]) = joints_lane(
+        (xi, dxi, psi, dpsi, th, dth, et, det, er, der), fx, fy, tq, f_ct, f_vf, fxc, fyc, tqc, t_theta)
+    state[L.THETA_C] = th_c
+    update_posture_outputs(state)
+    state[L.N_POSTURE] += 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def joints_lane(q, fx, fy, tq, f_ct, f_vf, fxc, fyc, tqc, t_theta):
+    """CAJ and CTJ dynamics of one posture step on scalars (P7-P11, P14, P15, U2): the joint
+    states ``q`` = (xi, dxi, psi, dpsi, theta, dtheta, eps_t, deps_t, eps_r, deps_r), the
+    tissue forces, the collision forces (0 without collision) and the CAJ damping time; the
+    new joint states in the same order. :func:`posture_joints`' arithmetic, for a loop
+    across envs in vector registers too."""
+    xi, dxi, psi, dpsi, th, dth, et, det, er, der = q
+    # 3. CAJ (P7-P9, P12-P14)
+    kx = KX0 * (1.0 + KXY_QUAD * xi * xi + KXY_QUART * _quartic_gate(xi, KXY_SMAX))
+    ky = KY0 * (1.0 + KXY_QUAD * psi * psi + KXY_QUART * _quartic_gate(psi, KXY_SMAX))
+    kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
     delta = C_DTHETA * t_theta
     ax = (fx - kx * xi - D_X * dxi + fxc) / M_AC                                 # (P14)
     ay = (fy - ky * psi - D_Y * dpsi + fyc) / M_AC
     ath = (tq - kap * th - delta * dth + tqc) / I_AC
     h = T_L
-    state[L.XI] = xi + h * dxi + 0.5 * h * h * ax                               # (U2)
-    state[L.DXI] = dxi + h * ax
-    state[L.PSI] = psi + h * dpsi + 0.5 * h * h * ay
-    state[L.DPSI] = dpsi + h * ay
-    state[L.THETA] = th + h * dth + 0.5 * h * h * ath
-    state[L.DTHETA] = dth + h * ath
-    state[L.THETA_C] = th_c
 
     # 4. CTJ (P10, P11, P15)
     dt_ = L_P * et
@@ -298,25 +309,28 @@ def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
         1.0 + KR_QUAD * om * om + KR_QUART * _quartic_gate(om, KR_WMAX))
     a_er = R_TA / (I_CC * L_P) * (R_CT * f_ct - R_TA * f_vf - kr * L_P / R_TA * er - D_R * L_P / R_TA * der)
     a_et = (COS_PHI * f_ct - f_vf - kt * L_P * et - D_T * L_P * det) / (M_CC * L_P)
-    state[L.EPS_R] = er + h * der + 0.5 * h * h * a_er
-    state[L.DEPS_R] = der + h * a_er
-    state[L.EPS_T] = et + h * det + 0.5 * h * h * a_et
-    state[L.DEPS_T] = det + h * a_et
-
-    update_posture_outputs(state)
-    state[L.N_POSTURE] += 1.0
+    return (xi + h * dxi + 0.5 * h * h * ax, dxi + h * ax,                      # (U2)
+            psi + h * dpsi + 0.5 * h * h * ay, dpsi + h * ay,
+            th + h * dth + 0.5 * h * h * ath, dth + h * ath,
+            et + h * det + 0.5 * h * h * a_et, det + h * a_et,
+            er + h * der + 0.5 * h * h * a_er, der + h * a_er)
 
 
 @njit(cache=True, error_model="numpy")
 def update_posture_outputs(state):
     """Derived posture outputs x02, y02, strain, A_PGO of the current state (P1, P4, P5, P18)."""
-    x02 = vp_x(state[L.THETA], state[L.XI])
-    eps = vf_strain(state)
+    state[L.X02], state[L.Y02], state[L.STRAIN], state[L.A_PGO] = outputs_lane(
+        state[L.THETA], state[L.XI], state[L.PSI], state[L.EPS_T], state[L.EPS_R])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def outputs_lane(th, xi, psi, et, er):
+    """:func:`update_posture_outputs` on scalars: (x02, y02, strain, A_PGO) of the joint
+    state theta, xi, psi, eps_t, eps_r (P1, P4, P5, P18)."""
+    x02 = vp_x(th, xi)
+    eps = et + er + adductory_strain(th, psi)                                     # (P4)
     y02 = -L_P * eps                                                              # (P5)
-    state[L.X02] = x02
-    state[L.Y02] = y02
-    state[L.STRAIN] = eps
-    state[L.A_PGO] = pgo_area(x02, y02, state[L.XI])
+    return x02, y02, eps, pgo_area(x02, y02, xi)
 
 
 @njit(cache=True, error_model="numpy")

@@ -26,19 +26,27 @@ def apply_rules(state, vf, a_ta):
     vf : float64[VF_SIZE], rest dimensions L0, T0, D_muc, D_lig, D_mus (m) (R0).
     a_ta : float, TA activation.
     """
-    eps = state[L.STRAIN]
-    lg = vf[L.VF_L0] * (1.0 + eps)                                               # (R1)
-    tg = vf[L.VF_T0] / (1.0 + THICK_F * eps)                                     # (R2)
+    (state[L.LG], state[L.TG], state[L.TL], state[L.TU], state[L.ML], state[L.MU], state[L.MB], state[L.KU],
+     state[L.KL], state[L.KC], state[L.KB], state[L.X01]) = rules_lane(
+        state[L.STRAIN], state[L.X02], state[L.SIGMA + _TA], state[L.SIGMA + _LIG], state[L.SIGMA + _MUC],
+        vf[L.VF_L0], vf[L.VF_T0], vf[L.VF_DMUC], vf[L.VF_DLIG], vf[L.VF_DMUS], a_ta)
+    state[L.A_TA] = a_ta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rules_lane(eps, x02, sigma_ta, sigma_lig, sigma_muc, l0, t0, d_muc, d_lig, d_mus, a_ta):
+    """:func:`apply_rules` on scalars: from the strain, x02, the TA/LIG/MUC total stresses
+    (Pa), the rest dimensions (m) and a_TA, the body-cover parameters (L_g, T_g, T_l, T_u,
+    m_l, m_u, m_b, k_u, k_l, k_c, k_b, x01)."""
+    lg = l0 * (1.0 + eps)                                                        # (R1)
+    tg = t0 / (1.0 + THICK_F * eps)                                              # (R2)
     zeta = (1.0 + a_ta) / 3.0                                                    # (R3)
     zn = zeta * tg
-    d_lig = vf[L.VF_DLIG]
-    d_mus = vf[L.VF_DMUS]
-    d_muc = vf[L.VF_DMUC]
     db = (a_ta * d_mus + LIG_FRAC * d_lig) / (1.0 + DEPTH_F * eps)              # (R4)
     dc = (d_muc + (1.0 - LIG_FRAC) * d_lig) / (1.0 + DEPTH_F * eps)
-    s_ta = STRESS_MULT * state[L.SIGMA + _TA]
-    s_lig = STRESS_MULT * state[L.SIGMA + _LIG]
-    s_muc = STRESS_MULT * state[L.SIGMA + _MUC]
+    s_ta = STRESS_MULT * sigma_ta
+    s_lig = STRESS_MULT * sigma_lig
+    s_muc = STRESS_MULT * sigma_muc
     sig_b = (LIG_FRAC * s_lig * d_lig + s_ta * d_mus) / db                     # (R6)
     sig_c = ((1.0 - LIG_FRAC) * s_lig * d_lig + s_muc * d_muc) / dc
     pi2 = np.pi * np.pi
@@ -49,16 +57,5 @@ def apply_rules(state, vf, a_ta):
     kc = (0.5 * MU_COVER * lg * dc / tg / (1.0 / 3.0 - zz) - shear_c) * zz      # (R9)
     m_cover = RHO_T * lg * tg * dc
     kb = 2.0 * MU_BODY * lg * tg / db + pi2 * sig_b * db / lg * tg               # (R11)
-    state[L.LG] = lg
-    state[L.TG] = tg
-    state[L.TL] = zn
-    state[L.TU] = tg - zn
-    state[L.ML] = m_cover * zeta                                                 # (R10)
-    state[L.MU] = m_cover * (1.0 - zeta)
-    state[L.MB] = RHO_T * lg * tg * db
-    state[L.KU] = ku
-    state[L.KL] = kl
-    state[L.KC] = kc
-    state[L.KB] = kb
-    state[L.X01] = state[L.X02] + tg * _TAN_CONV                                 # (R5)
-    state[L.A_TA] = a_ta
+    return (lg, tg, zn, tg - zn, m_cover * zeta, m_cover * (1.0 - zeta),        # (R10)
+            RHO_T * lg * tg * db, ku, kl, kc, kb, x02 + tg * _TAN_CONV)          # (R5)

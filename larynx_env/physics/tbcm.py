@@ -192,23 +192,20 @@ def tbcm_coefficients(state, ae, c):
     (float64[N_TBCM_COEFS]): the damping roots sqrt(m_u k_u), sqrt(m_l k_l),
     -2 zeta_b sqrt(m_b k_b) (T8); 1/m_u, 1/m_l, 1/m_b (T12); t = T_l + T_u, T_l/t, 1/T_u,
     1/T_l, 1/A_e (T10); 1/max(0, x02), 1/max(0, x01) (T2; 0 for a zero width)."""
-    tu, tl = state[L.TU], state[L.TL]
+    (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]) = coefs_lane(
+        state[L.TU], state[L.TL], state[L.X02], state[L.X01], state[L.MU], state[L.KU], state[L.ML], state[L.KL],
+        state[L.MB], state[L.KB], ae)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def coefs_lane(tu, tl, x02, x01, mu, ku, ml, kl, mb, kb, ae):
+    """:func:`tbcm_coefficients` on scalars: the 13 coefficients as a tuple."""
     t = tl + tu
-    su = max(0.0, state[L.X02])
-    sl = max(0.0, state[L.X01])
-    c[0] = np.sqrt(state[L.MU] * state[L.KU])
-    c[1] = np.sqrt(state[L.ML] * state[L.KL])
-    c[2] = -2.0 * ZETA_B * np.sqrt(state[L.MB] * state[L.KB])
-    c[3] = 1.0 / state[L.MU]
-    c[4] = 1.0 / state[L.ML]
-    c[5] = 1.0 / state[L.MB]
-    c[6] = t
-    c[7] = tl / t
-    c[8] = 1.0 / tu
-    c[9] = 1.0 / tl
-    c[10] = 1.0 / ae
-    c[11] = 1.0 / su if su > 0.0 else 0.0
-    c[12] = 1.0 / sl if sl > 0.0 else 0.0
+    su = max(0.0, x02)
+    sl = max(0.0, x01)
+    return (np.sqrt(mu * ku), np.sqrt(ml * kl), -2.0 * ZETA_B * np.sqrt(mb * kb),
+            1.0 / mu, 1.0 / ml, 1.0 / mb, t, tl / t, 1.0 / tu, 1.0 / tl, 1.0 / ae,
+            1.0 / su if su > 0.0 else 0.0, 1.0 / sl if sl > 0.0 else 0.0)
 
 
 @njit(cache=True, error_model="numpy")

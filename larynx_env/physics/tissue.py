@@ -144,8 +144,27 @@ def kelvin_update(sig, sig_a, a, eps, p, h):
 def kelvin_update_pre(sig, sig_a, a, eps, p, rate_s, rate_a, slope):
     """:func:`kelvin_update` with ``h / t_s``, ``h / t_a`` and the passive slope
     ``-sigma0 / eps1`` given (:func:`larynx_env.physics.posture_model.tissue_rates`): bit for bit the same step."""
-    sp = passive_stress_pre(eps, slope, p[SIGMA2], p[EPS1], p[EPS2], p[BEXP])
-    target = a * p[SIGMA_M] * active_factor(eps, p[B_ACT], p[EPS_M])           # (K5)
+    return kelvin_lane(sig, sig_a, a, eps, p[SIGMA2], p[EPS1], p[EPS2], p[BEXP], p[SIGMA_M], p[B_ACT],
+                       p[EPS_M], rate_s, rate_a, slope, False)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def kelvin_lane(sig, sig_a, a, eps, sigma2, eps1, eps2, bexp, sigma_m, b_act, eps_m, rate_s, rate_a, slope,
+                select):
+    """:func:`kelvin_update_pre` on scalars (the tissue's parameters given one by one).
+
+    ``select`` (a constant at each call site) evaluates the passive stress with every case
+    computed and the result selected (the exponential always evaluated), for a loop across
+    envs in vector registers; otherwise with branches. Both give the same values."""
+    if select:
+        lin = slope * (eps - eps1)                                            # (K1)
+        d = bexp * (eps - eps2)
+        ex = np.exp(d)
+        sp = lin + sigma2 * (ex - 1.0 - d) if eps > eps2 else lin
+        sp = 0.0 if eps < eps1 else sp
+    else:
+        sp = passive_stress_pre(eps, slope, sigma2, eps1, eps2, bexp)
+    target = a * sigma_m * active_factor(eps, b_act, eps_m)                   # (K5)
     sig_new = sig + rate_s * (-sig + sig_a + sp)                               # (K8), old sig_a
     sig_a_new = sig_a + rate_a * (-sig_a + target)                             # (K8)
     return sig_new, sig_a_new

@@ -11,11 +11,18 @@ from .. import layout as L
 from ..physics.flow import glottal_flow_pre, inverse_reduced_area, noise_lane, viscous_term
 from ..physics.kernel import advance, posture_check, sample_check, state_finite
 from ..physics.posture_model import (
-    collision_angles, posture_advance, posture_forces_pre, posture_joints, posture_step_pre, tissue_rates,
+    N_RATES, RATE_A, RATE_S, SLOPE, STRAIN_K, _CT, _LIG, _MUC, _TA, collision_angles, joints_lane,
+    outputs_lane, posture_advance, posture_forces_pre, posture_joints, posture_step_pre, tissue_rates,
 )
+from ..physics.rules import rules_lane
 from ..physics.record import record_sample
 from ..physics.rules import apply_rules
-from ..physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_coefficients, tbcm_lane
+from ..physics.tbcm import N_TBCM_COEFS, coefs_lane, cover_geometry, geometry_pre, tbcm_coefficients, tbcm_lane
+from ..physics.tissue import (
+    AC, ALPHA, B_ACT, BETA, BEXP, EPS1, EPS2, EPS_M, GAMMA, N_TISSUE_PARAMS, N_TISSUES, SIGMA2, SIGMA_M,
+    kelvin_lane,
+)
+from ..constants import COS_PHI, R_CT, R_TA, T_THETA0
 from ..physics.tract import (
     SOA_AE, SOA_AO, SOA_AX, SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_RA, SOA_RB, SOA_SHORT, SOA_SIZE,
     boundary_coefficients, tracts_soa, tracts_soa_store,
@@ -192,6 +199,144 @@ def _glottis_lanes(h, m):
         h[_PCOL * LANES + e] = p_col
 
 
+# rows of the env-minor posture array of :func:`_posture_lanes` (``pq[row * LANES + lane]``):
+# the posture and body-cover part of the state (rows = state entries 0 .. A_TA), then the
+# activations, the tissue forces, the rest dimensions, A_e, the tissue parameters and rates
+_PQ_STATE = L.A_TA + 1
+_PQ_ACT = _PQ_STATE
+_PQ_F = _PQ_ACT + 5                         # fx, fy, tq, f_ct, f_vf (K9)
+_PQ_EPS_CT = _PQ_F + 5                      # CT strain (K11)
+_PQ_VF = _PQ_EPS_CT + 1
+_PQ_AE = _PQ_VF + L.VF_SIZE
+_PQ_TISSUE = _PQ_AE + 1                     # tissue i, parameter j: row _PQ_TISSUE + i * N_TISSUE_PARAMS + j
+_PQ_RATES = _PQ_TISSUE + N_TISSUES * N_TISSUE_PARAMS
+_PQ_ROWS = _PQ_RATES + N_TISSUES * N_RATES
+
+
+@njit(inline="always", error_model="numpy")
+def _tp(pq, i, j, e):
+    """Parameter ``j`` of tissue ``i`` of lane ``e``."""
+    return pq[(_PQ_TISSUE + i * N_TISSUE_PARAMS + j) * LANES + e]
+
+
+@njit(inline="always", error_model="numpy")
+def _rt(pq, i, j, e):
+    """Rate ``j`` (:func:`tissue_rates`) of tissue ``i`` of lane ``e``."""
+    return pq[(_PQ_RATES + i * N_RATES + j) * LANES + e]
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _tissue_lanes(pq, m, i):
+    """Kelvin tissue ``i`` (K8-K10, K12) of lanes 0..m-1 and its share of the forces (K9);
+    :func:`_posture_lanes` calls it for each tissue in order, with ``i`` a constant (so that
+    every row offset is one and the loop runs in vector registers)."""
+    for e in range(m):
+        if i < 3:
+            e_i = _rt(pq, i, STRAIN_K, e) * pq[L.THETA * LANES + e]          # (K10)
+        elif i == _CT:
+            e_i = pq[_PQ_EPS_CT * LANES + e]
+        else:
+            e_i = pq[L.STRAIN * LANES + e]                                   # (K12)
+        a_i = pq[(_PQ_ACT + i) * LANES + e] if i < 5 else 0.0
+        s_new, sa_new = kelvin_lane(
+            pq[(L.SIGMA + i) * LANES + e], pq[(L.SIGMA_A + i) * LANES + e], a_i, e_i,
+            _tp(pq, i, SIGMA2, e), _tp(pq, i, EPS1, e), _tp(pq, i, EPS2, e), _tp(pq, i, BEXP, e),
+            _tp(pq, i, SIGMA_M, e), _tp(pq, i, B_ACT, e), _tp(pq, i, EPS_M, e),
+            _rt(pq, i, RATE_S, e), _rt(pq, i, RATE_A, e), _rt(pq, i, SLOPE, e), True)
+        pq[(L.SIGMA + i) * LANES + e] = s_new
+        pq[(L.SIGMA_A + i) * LANES + e] = sa_new
+        f = _tp(pq, i, AC, e) * s_new                                        # (K9)
+        pq[_PQ_F * LANES + e] += _tp(pq, i, ALPHA, e) * f                    # fx
+        pq[(_PQ_F + 1) * LANES + e] += _tp(pq, i, BETA, e) * f              # fy
+        if i != _CT:
+            pq[(_PQ_F + 2) * LANES + e] += _tp(pq, i, GAMMA, e) * f         # tq
+        if i == _CT:
+            pq[(_PQ_F + 3) * LANES + e] = f                                  # f_ct
+        elif i >= _TA:
+            pq[(_PQ_F + 4) * LANES + e] += f                                 # f_vf
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _posture_lanes(pq, h, m):
+    """One posture step of lanes 0..m-1 (none colliding), across the lanes in vector
+    registers: Kelvin tissues and forces (K8-K12), joints (P7-P11, P14, P15), outputs (P1,
+    P4, P5, P18), rules (R1-R11) and the posture-step caches of the glottis array ``h``
+    (:func:`tbcm_coefficients`, :func:`viscous_term`, :func:`cover_geometry`). The
+    single-env functions' arithmetic (:func:`kelvin_lane`, :func:`joints_lane`,
+    :func:`outputs_lane`, :func:`rules_lane`, :func:`coefs_lane`), in the same order."""
+    for e in range(m):
+        et = pq[L.EPS_T * LANES + e]
+        er = pq[L.EPS_R * LANES + e]
+        pq[_PQ_EPS_CT * LANES + e] = _rt(pq, _CT, STRAIN_K, e) * (et / COS_PHI + R_CT / R_TA * er)   # (K11)
+        pq[_PQ_F * LANES + e] = 0.0
+        pq[(_PQ_F + 1) * LANES + e] = 0.0
+        pq[(_PQ_F + 2) * LANES + e] = 0.0
+        pq[(_PQ_F + 3) * LANES + e] = 0.0
+        pq[(_PQ_F + 4) * LANES + e] = 0.0
+    # (K8-K10, K12): the tissues in order, as in one env
+    _tissue_lanes(pq, m, 0)
+    _tissue_lanes(pq, m, 1)
+    _tissue_lanes(pq, m, 2)
+    _tissue_lanes(pq, m, 3)
+    _tissue_lanes(pq, m, 4)
+    _tissue_lanes(pq, m, 5)
+    _tissue_lanes(pq, m, 6)
+    for e in range(m):
+        th = pq[L.THETA * LANES + e]
+        q = (pq[e], pq[LANES + e], pq[2 * LANES + e], pq[3 * LANES + e], pq[4 * LANES + e], pq[5 * LANES + e],
+             pq[6 * LANES + e], pq[7 * LANES + e], pq[8 * LANES + e], pq[9 * LANES + e])   # XI .. DEPS_R
+        xi, dxi, psi, dpsi, thn, dth, etn, det, ern, der = joints_lane(
+            q, pq[_PQ_F * LANES + e], pq[(_PQ_F + 1) * LANES + e], pq[(_PQ_F + 2) * LANES + e],
+            pq[(_PQ_F + 3) * LANES + e], pq[(_PQ_F + 4) * LANES + e], 0.0, 0.0, 0.0, T_THETA0)
+        pq[e], pq[LANES + e], pq[2 * LANES + e], pq[3 * LANES + e] = xi, dxi, psi, dpsi
+        pq[4 * LANES + e], pq[5 * LANES + e], pq[6 * LANES + e], pq[7 * LANES + e] = thn, dth, etn, det
+        pq[8 * LANES + e], pq[9 * LANES + e] = ern, der
+        pq[L.THETA_C * LANES + e] = th                                           # no collision: theta_c = theta
+        x02, y02, eps, a_pgo = outputs_lane(thn, xi, psi, etn, ern)
+        pq[L.X02 * LANES + e] = x02
+        pq[L.Y02 * LANES + e] = y02
+        pq[L.STRAIN * LANES + e] = eps
+        pq[L.A_PGO * LANES + e] = a_pgo
+        a_ta = pq[(_PQ_ACT + 4) * LANES + e]
+        lg, tg, tl, tu, ml, mu, mb, ku, kl, kc, kb, x01 = rules_lane(
+            eps, x02, pq[(L.SIGMA + _TA) * LANES + e], pq[(L.SIGMA + _LIG) * LANES + e],
+            pq[(L.SIGMA + _MUC) * LANES + e], pq[_PQ_VF * LANES + e], pq[(_PQ_VF + 1) * LANES + e],
+            pq[(_PQ_VF + 2) * LANES + e], pq[(_PQ_VF + 3) * LANES + e], pq[(_PQ_VF + 4) * LANES + e], a_ta)
+        pq[L.LG * LANES + e] = lg
+        pq[L.TG * LANES + e] = tg
+        pq[L.TL * LANES + e] = tl
+        pq[L.TU * LANES + e] = tu
+        pq[L.ML * LANES + e] = ml
+        pq[L.MU * LANES + e] = mu
+        pq[L.MB * LANES + e] = mb
+        pq[L.KU * LANES + e] = ku
+        pq[L.KL * LANES + e] = kl
+        pq[L.KC * LANES + e] = kc
+        pq[L.KB * LANES + e] = kb
+        pq[L.X01 * LANES + e] = x01
+        pq[L.A_TA * LANES + e] = a_ta
+        c = coefs_lane(tu, tl, x02, x01, mu, ku, ml, kl, mb, kb, pq[_PQ_AE * LANES + e])
+        g = geometry_pre(h[_XU * LANES + e], h[_XL * LANES + e], x01, x02, lg, c[11], c[12])
+        h[_X01 * LANES + e] = x01
+        h[_X02 * LANES + e] = x02
+        h[_LG * LANES + e] = lg
+        h[_TU * LANES + e] = tu
+        h[_TL * LANES + e] = tl
+        h[_KU * LANES + e] = ku
+        h[_KL * LANES + e] = kl
+        h[_KC * LANES + e] = kc
+        h[_KB * LANES + e] = kb
+        h[_APGO * LANES + e] = a_pgo
+        h[_C * LANES + e], h[(_C + 1) * LANES + e], h[(_C + 2) * LANES + e] = c[0], c[1], c[2]
+        h[(_C + 3) * LANES + e], h[(_C + 4) * LANES + e], h[(_C + 5) * LANES + e] = c[3], c[4], c[5]
+        h[(_C + 6) * LANES + e], h[(_C + 7) * LANES + e], h[(_C + 8) * LANES + e] = c[6], c[7], c[8]
+        h[(_C + 9) * LANES + e], h[(_C + 10) * LANES + e], h[(_C + 11) * LANES + e] = c[9], c[10], c[11]
+        h[(_C + 12) * LANES + e] = c[12]
+        h[_G * LANES + e], h[(_G + 1) * LANES + e], h[(_G + 2) * LANES + e] = g[0], g[1], g[2]
+        h[(_G + 3) * LANES + e], h[(_G + 4) * LANES + e], h[(_G + 5) * LANES + e] = g[3], g[4], g[5]
+        h[_GM * LANES + e] = viscous_term(tg)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.physics.kernel.advance` for each.
@@ -290,6 +435,18 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
     for e in range(m, mp):                     # padding lanes: lane 0's glottis, held inputs
         for r in range(_NROWS):
             h[r * LANES + e] = h[r * LANES]
+    pq = np.zeros(_PQ_ROWS * LANES)            # the posture steps of the group, env-minor (_posture_lanes)
+    for e in range(mp):
+        g = idx[e if e < m else 0]
+        r = rates[e if e < m else 0]
+        for i in range(N_TISSUES):
+            for j in range(N_TISSUE_PARAMS):
+                pq[(_PQ_TISSUE + i * N_TISSUE_PARAMS + j) * LANES + e] = tissue[g, i, j]
+            for j in range(N_RATES):
+                pq[(_PQ_RATES + i * N_RATES + j) * LANES + e] = r[i, j]
+        for j in range(L.VF_SIZE):
+            pq[(_PQ_VF + j) * LANES + e] = vf[g, j]
+        pq[_PQ_AE * LANES + e] = sup[g, L.TR_A1]
     pf = np.zeros((m, 5))                      # posture forces of this sample's posture steps
     posture = np.zeros(m, dtype=np.bool_)
     col = np.zeros(m, dtype=np.int64)          # envs whose vocal processes collide ...
@@ -297,17 +454,47 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
     for s in range(n):
         # posture steps (S2.2); the collision angles of the colliding envs are iterated
         # together (their iterations interleave), between their forces and their joints
-        ncol = 0
+        npost = 0
+        together = True                        # every env of the group steps its posture now, none collides
         for e in range(m):
             posture[e] = False
             if not live[e]:
+                together = False
                 continue
             kk[e] += 1
             if kk[e] % 5 == 0:
+                posture[e] = True
+                npost += 1
+                together = together and states[idx[e], L.X02] > 0.0   # vp_x of this state (P1)
+            else:
+                together = False
+        if npost > 0 and together and m > 1:
+            # the whole group at once, in vector registers (no collision: P12 is not needed)
+            for e in range(mp):
+                g = idx[e if e < m else 0]
+                a = act[g, 0] if hold else act[g, s]
+                for i in range(_PQ_STATE):
+                    pq[i * LANES + e] = states[g, i]
+                for i in range(5):
+                    pq[(_PQ_ACT + i) * LANES + e] = a[i]
+            _posture_lanes(pq, h, mp)
+            for e in range(m):
+                st = states[idx[e]]
+                for i in range(_PQ_STATE):
+                    st[i] = pq[i * LANES + e]
+                st[L.N_POSTURE] += 1.0
+                for i in range(6):             # the check reads the mass states
+                    st[_MASS[i]] = h[i * LANES + e]
+                if not posture_check(st):
+                    fail[e] = True
+        elif npost > 0:
+            ncol = 0
+            for e in range(m):
+                if not posture[e]:
+                    continue
                 g = idx[e]
                 st = states[g]
                 a = act[g, 0] if hold else act[g, s]
-                posture[e] = True
                 if st[L.X02] > 0.0:            # vp_x of this state (P1): no collision, the whole step
                     posture_step_pre(st, tissue[g], rates[e], a)
                     _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
@@ -318,15 +505,15 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                     col_th[ncol] = st[L.THETA]
                     col_xi[ncol] = st[L.XI]
                     ncol += 1
-        if ncol > 0:
-            collision_angles(col_th[:ncol], col_xi[:ncol], col_out[:ncol])
-            for q in range(ncol):
-                e = col[q]
-                g = idx[e]
-                st = states[g]
-                a = act[g, 0] if hold else act[g, s]
-                posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4], True, col_out[q])
-                _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
+            if ncol > 0:
+                collision_angles(col_th[:ncol], col_xi[:ncol], col_out[:ncol])
+                for q in range(ncol):
+                    e = col[q]
+                    g = idx[e]
+                    st = states[g]
+                    a = act[g, 0] if hold else act[g, s]
+                    posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4], True, col_out[q])
+                    _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
         for e in range(m):
             h[_W * LANES + e] = noise_w[idx[e], s]
             h[_PSP * LANES + e] = be_s[e]                                         # (S2.3, W7)
@@ -423,9 +610,11 @@ NONFINITE = -2
 @njit(cache=True, parallel=True, error_model="numpy")
 def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
     """:func:`advance_batch` with the active envs cut into blocks of ``block`` (blocks in
-    parallel). A block runs its envs in lane groups of :data:`VECTOR` (:func:`advance_block`:
-    the glottis of the group in vector registers, the collision iterations of its colliding
-    envs interleaved); a last env left alone runs the single-env kernel
+    parallel). A block runs its envs, ordered by posture phase, in lane groups of
+    :data:`VECTOR` (:func:`advance_block`: the glottis of the group in vector registers, and
+    its posture steps too where the group's envs are at the same phase and none collides;
+    the collision iterations of its colliding envs interleaved); a last env left alone runs
+    the single-env kernel
     :func:`larynx_env.physics.kernel.advance` (faster for one env). Equal to
     ``advance_batch`` bit for bit, statuses included."""
     for b in range(states.shape[0]):
@@ -434,6 +623,12 @@ def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
     nb = (idx.shape[0] + block - 1) // block
     for ib in prange(nb):
         sel = idx[ib * block:min(idx.shape[0], (ib + 1) * block)]
+        # envs at the same posture phase next to each other: a group whose envs all take
+        # their posture steps at the same samples steps them across its lanes
+        phase = np.empty(sel.shape[0], dtype=np.int64)
+        for q in range(sel.shape[0]):
+            phase[q] = int(states[sel[q], L.N_SAMPLE]) % 5
+        sel = sel[np.argsort(phase, kind="mergesort")]
         for i in range(0, sel.shape[0], VECTOR):
             grp = sel[i:min(sel.shape[0], i + VECTOR)]
             if grp.shape[0] == 1:
