@@ -74,21 +74,19 @@ _U, _UG, _AG, _AM, _PCOL = _G + 18, _G + 19, _G + 20, _G + 21, _G + 22  # this s
 _NROWS = _G + 23
 #: the mass states kept in the glottis array (state entries, in row order _XU.._VB)
 _MASS = (L.XU, L.VU, L.XL, L.VL, L.XB, L.VB)
+#: rows of the glottis array carried from sample to sample, and their state entries
+_CARRY = (_XU, _VU, _XL, _VL, _XB, _VB, _NZ1, _NZ2, _NZW, _U, _PCOL, _AM)
+_CARRY_STATE = _MASS + (L.NZ_U1, L.NZ_U2, L.NZ_W1, L.U_LAST, L.P_COL, L.AM_LAST)
+#: rows of the body-cover parameters in the glottis array, and their state entries
+_BODY = (_X01, _X02, _LG, _TU, _TL, _KU, _KL, _KC, _KB, _APGO)
+_BODY_STATE = (L.X01, L.X02, L.LG, L.TU, L.TL, L.KU, L.KL, L.KC, L.KB, L.A_PGO)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _load_posture(h, e, st, coef, gm, geo):
     """Lane ``e``'s body-cover parameters and posture-step caches from env state ``st``."""
-    h[_X01 * LANES + e] = st[L.X01]
-    h[_X02 * LANES + e] = st[L.X02]
-    h[_LG * LANES + e] = st[L.LG]
-    h[_TU * LANES + e] = st[L.TU]
-    h[_TL * LANES + e] = st[L.TL]
-    h[_KU * LANES + e] = st[L.KU]
-    h[_KL * LANES + e] = st[L.KL]
-    h[_KC * LANES + e] = st[L.KC]
-    h[_KB * LANES + e] = st[L.KB]
-    h[_APGO * LANES + e] = st[L.A_PGO]
+    for i in range(len(_BODY)):
+        h[_BODY[i] * LANES + e] = st[_BODY_STATE[i]]
     for i in range(N_TBCM_COEFS):
         h[(_C + i) * LANES + e] = coef[e, i]
     for i in range(6):
@@ -110,14 +108,8 @@ def load_lane(h, e, st, sub, sup, use_noise, coef, gm, geo):
     h[_INV_AE * LANES + e] = 1.0 / sup[L.TR_A1]
     h[_INV_AS * LANES + e] = inverse_reduced_area(sup[L.TR_A1], sub[L.TR_A1])
     h[_USE * LANES + e] = 1.0 if use_noise else 0.0
-    for i in range(6):
-        h[i * LANES + e] = st[_MASS[i]]
-    h[_NZ1 * LANES + e] = st[L.NZ_U1]
-    h[_NZ2 * LANES + e] = st[L.NZ_U2]
-    h[_NZW * LANES + e] = st[L.NZ_W1]
-    h[_U * LANES + e] = st[L.U_LAST]
-    h[_PCOL * LANES + e] = st[L.P_COL]
-    h[_AM * LANES + e] = st[L.AM_LAST]
+    for i in range(len(_CARRY)):
+        h[_CARRY[i] * LANES + e] = st[_CARRY_STATE[i]]
     _posture_caches(st, e, sup[L.TR_A1], coef, gm, geo)
     _load_posture(h, e, st, coef, gm, geo)
 
@@ -139,14 +131,8 @@ def glottis_step(h, m, ps, pe, ps_plus, pe_minus, w):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _store_glottis(h, e, st):
     """Lane ``e``'s mass states, noise memory and last-sample values back into env state ``st``."""
-    for i in range(6):
-        st[_MASS[i]] = h[i * LANES + e]
-    st[L.NZ_U1] = h[_NZ1 * LANES + e]
-    st[L.NZ_U2] = h[_NZ2 * LANES + e]
-    st[L.NZ_W1] = h[_NZW * LANES + e]
-    st[L.U_LAST] = h[_U * LANES + e]
-    st[L.P_COL] = h[_PCOL * LANES + e]
-    st[L.AM_LAST] = h[_AM * LANES + e]
+    for i in range(len(_CARRY)):
+        st[_CARRY_STATE[i]] = h[_CARRY[i] * LANES + e]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -302,31 +288,17 @@ def _posture_lanes(pq, h, m):
             eps, x02, pq[(L.SIGMA + _TA) * LANES + e], pq[(L.SIGMA + _LIG) * LANES + e],
             pq[(L.SIGMA + _MUC) * LANES + e], pq[_PQ_VF * LANES + e], pq[(_PQ_VF + 1) * LANES + e],
             pq[(_PQ_VF + 2) * LANES + e], pq[(_PQ_VF + 3) * LANES + e], pq[(_PQ_VF + 4) * LANES + e], a_ta)
-        pq[L.LG * LANES + e] = lg
-        pq[L.TG * LANES + e] = tg
-        pq[L.TL * LANES + e] = tl
-        pq[L.TU * LANES + e] = tu
-        pq[L.ML * LANES + e] = ml
-        pq[L.MU * LANES + e] = mu
-        pq[L.MB * LANES + e] = mb
-        pq[L.KU * LANES + e] = ku
-        pq[L.KL * LANES + e] = kl
-        pq[L.KC * LANES + e] = kc
-        pq[L.KB * LANES + e] = kb
-        pq[L.X01 * LANES + e] = x01
-        pq[L.A_TA * LANES + e] = a_ta
+        (pq[L.LG * LANES + e], pq[L.TG * LANES + e], pq[L.TL * LANES + e], pq[L.TU * LANES + e],
+         pq[L.ML * LANES + e], pq[L.MU * LANES + e], pq[L.MB * LANES + e]) = lg, tg, tl, tu, ml, mu, mb
+        (pq[L.KU * LANES + e], pq[L.KL * LANES + e], pq[L.KC * LANES + e], pq[L.KB * LANES + e],
+         pq[L.X01 * LANES + e], pq[L.A_TA * LANES + e]) = ku, kl, kc, kb, x01, a_ta
         c = coefs_lane(tu, tl, x02, x01, mu, ku, ml, kl, mb, kb, pq[_PQ_AE * LANES + e])
         g = geometry_pre(h[_XU * LANES + e], h[_XL * LANES + e], x01, x02, lg, c[11], c[12])
-        h[_X01 * LANES + e] = x01
-        h[_X02 * LANES + e] = x02
-        h[_LG * LANES + e] = lg
-        h[_TU * LANES + e] = tu
-        h[_TL * LANES + e] = tl
-        h[_KU * LANES + e] = ku
-        h[_KL * LANES + e] = kl
-        h[_KC * LANES + e] = kc
-        h[_KB * LANES + e] = kb
-        h[_APGO * LANES + e] = a_pgo
+        # the glottis array's copy of the body-cover parameters (as _load_posture)
+        (h[_X01 * LANES + e], h[_X02 * LANES + e], h[_LG * LANES + e], h[_TU * LANES + e],
+         h[_TL * LANES + e]) = x01, x02, lg, tu, tl
+        (h[_KU * LANES + e], h[_KL * LANES + e], h[_KC * LANES + e], h[_KB * LANES + e],
+         h[_APGO * LANES + e]) = ku, kl, kc, kb, a_pgo
         h[_C * LANES + e], h[(_C + 1) * LANES + e], h[(_C + 2) * LANES + e] = c[0], c[1], c[2]
         h[(_C + 3) * LANES + e], h[(_C + 4) * LANES + e], h[(_C + 5) * LANES + e] = c[3], c[4], c[5]
         h[(_C + 6) * LANES + e], h[(_C + 7) * LANES + e], h[(_C + 8) * LANES + e] = c[6], c[7], c[8]
