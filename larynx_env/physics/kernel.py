@@ -8,7 +8,7 @@ What changes only at posture steps (damping roots, reciprocals of the masses, th
 and widths: :func:`larynx_env.physics.tbcm.tbcm_coefficients`; the viscous flow term; the tissue
 quotients) is computed once per posture step or per call, the geometry of the cover
 masses once per sample, and the tracts are stepped in their struct-of-arrays form
-(:func:`larynx_env.physics.tract.tract_soa`). The batched kernel
+(:func:`larynx_env.physics.tract.tracts_soa`). The batched kernel
 (:func:`larynx_env.vector.kernel.advance_block`) evaluates the same expressions, so the
 two agree bit for bit.
 """

@@ -1,8 +1,7 @@
 """Recording of the per-sample outputs (columns ``layout.OUT_*``), shared by the kernels.
 
-The single-env kernel (:func:`larynx_env.physics.kernel.advance`), the batched block
-kernel (:func:`larynx_env.vector.kernel.advance_block`, which writes the glottis columns
-and the tract columns in two passes over its envs) and the bilateral kernel
+The single-env kernel (:func:`larynx_env.physics.kernel.advance`), the batched lane
+groups (:func:`larynx_env.vector.kernel.advance_block`) and the bilateral kernel
 (:func:`larynx_env.physics.bilateral_kernel.advance_bilateral`) all write a sample's row
 ``o[s]`` of an output array ``o`` (float64[n, N_OUT] of any strides) with these helpers.
 """

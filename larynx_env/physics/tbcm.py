@@ -128,7 +128,7 @@ def _intraglottal_pressures_pre(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, p
 def _intraglottal_pressures_sel(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae, spr):
     """:func:`_intraglottal_pressures_pre` with every case evaluated and the result selected:
     the same expressions, so the same values bit for bit, but no branches, so that a loop
-    over envs runs it in vector registers (:func:`tbcm_lane_sel`)."""
+    over envs runs it in vector registers (:func:`tbcm_lane` with ``select``)."""
     am = max(0.0, min(a_l, a_u))
     # (T10a) a closed glottis: zc from the open side
     zc = abs(a_l) / (abs(a_u) + abs(a_l)) * t
