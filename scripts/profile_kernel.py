@@ -355,7 +355,7 @@ def _part_glottis_lanes(h0, m, psub, psup, w):
             psp[e] = 0.5 * psub[s]
             pem[e] = 0.5 * psup[s]
             wn[e] = w[s]
-        glottis_step(h, m, ps, pe, psp, pem, wn)
+        glottis_step(h, m, m, ps, pe, psp, pem, wn)
         acc += h[0]
     return acc
 

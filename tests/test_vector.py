@@ -297,7 +297,7 @@ def test_lane_glottis_equals_single_env_functions():
         ps = rng.uniform(-500, 2500, m)
         pe = rng.uniform(-300, 300, m)
         psp, pem, w = 0.5 * ps, 0.5 * pe, rng.standard_normal(m)
-        glottis_step(h, m, ps, pe, psp, pem, w)
+        glottis_step(h, m, m, ps, pe, psp, pem, w)
         for e in range(m):
             st = ref[e]
             p_col, g[e] = tbcm_advance(st, ps[e], pe[e], c[e], g[e])

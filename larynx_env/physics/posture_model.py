@@ -257,8 +257,7 @@ def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
     et, det = state[L.EPS_T], state[L.DEPS_T]
     er, der = state[L.EPS_R], state[L.DEPS_R]
 
-    # 3. CAJ (P7-P9, P12-P14)
-    kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
+    # 3. CAJ collision torque (P12, P13); the joints themselves in joints_lane
     fxc = 0.0
     fyc = 0.0
     tqc = 0.0
@@ -267,6 +266,7 @@ def posture_joints(state, fx, fy, tq, f_ct, f_vf, collide, th_c):
         th_c = th
     else:
         t_theta = 10.0 * T_THETA0
+        kap = KAPPA0 * (1.0 + KAPPA_QUAD * th * th + KAPPA_QUART * _quartic_gate(th, KAPPA_THMAX))
         kc = COL_KFACTOR * kap / R_CAJ
         d = th - th_c
         tp = -kc * (d + COL_CUBIC * d * d * d)                                   # (P13)

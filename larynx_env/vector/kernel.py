@@ -8,24 +8,23 @@ import numpy as np
 from numba import njit, prange
 
 from .. import layout as L
+from ..constants import COS_PHI, R_CT, R_TA, T_THETA0
 from ..physics.flow import glottal_flow_pre, inverse_reduced_area, noise_lane, viscous_term
 from ..physics.kernel import advance, posture_check, sample_check, state_finite
 from ..physics.posture_model import (
     N_RATES, RATE_A, RATE_S, SLOPE, STRAIN_K, _CT, _LIG, _MUC, _TA, collision_angles, joints_lane,
     outputs_lane, posture_advance, posture_forces_pre, posture_joints, posture_step_pre, tissue_rates,
 )
-from ..physics.rules import rules_lane
 from ..physics.record import record_sample
-from ..physics.rules import apply_rules
+from ..physics.rules import apply_rules, rules_lane
 from ..physics.tbcm import N_TBCM_COEFS, coefs_lane, cover_geometry, geometry_pre, tbcm_coefficients, tbcm_lane
 from ..physics.tissue import (
     AC, ALPHA, B_ACT, BETA, BEXP, EPS1, EPS2, EPS_M, GAMMA, N_TISSUE_PARAMS, N_TISSUES, SIGMA2, SIGMA_M,
     kelvin_lane,
 )
-from ..constants import COS_PHI, R_CT, R_TA, T_THETA0
 from ..physics.tract import (
-    SOA_AE, SOA_AO, SOA_AX, SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_RA, SOA_RB, SOA_SHORT, SOA_SIZE,
-    boundary_coefficients, tracts_soa, tracts_soa_store,
+    SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_SHORT, SOA_SIZE, _even, _odd, boundary_coefficients, tracts_soa,
+    tracts_soa_store,
 )
 
 
@@ -115,17 +114,24 @@ def load_lane(h, e, st, sub, sup, use_noise, coef, gm, geo):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def glottis_step(h, m, ps, pe, ps_plus, pe_minus, w):
-    """One sample's glottis of lanes 0..m-1 of ``h`` (:func:`_glottis_lanes`) with the given
-    pressures at the glottis, incident waves and noise draw (float64[m] each), as
-    :func:`_advance_lanes` steps it: for profiles of the lane groups."""
+def glottis_step(h, m, mp, ps, pe, ps_plus, pe_minus, w):
+    """One sample's glottis of a lane group, what :func:`_advance_lanes` steps
+    (:func:`_glottis_sample`), callable on its own (for profiles of the lane groups)."""
+    _glottis_sample(h, m, mp, ps, pe, ps_plus, pe_minus, w)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _glottis_sample(h, m, mp, ps, pe, ps_plus, pe_minus, w):
+    """The pressures at the glottis, the incident waves and the noise draws of lanes 0..m-1
+    (float64[m] each) into ``h``, then lanes 0..mp-1 stepped (:func:`_glottis_lanes`; lanes
+    m..mp-1 are padding: they step their own inputs, and their results are not used)."""
     for e in range(m):
         h[_PS * LANES + e] = ps[e]
         h[_PE * LANES + e] = pe[e]
         h[_PSP * LANES + e] = ps_plus[e]
         h[_PEM * LANES + e] = pe_minus[e]
         h[_W * LANES + e] = w[e]
-    _glottis_lanes(h, m)
+    _glottis_lanes(h, mp)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -315,11 +321,12 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
 
     The envs run in lane groups of at most :data:`LANES` (:func:`_advance_lanes`). In a
     group, each sample's glottis (TBCM, membranous area, flow, noise: S2.4-S2.7) runs across
-    the envs in vector registers (:func:`_glottis_lanes`, on an env-minor array); the posture
-    steps run env by env with the single-env functions, except that the collision angles of
-    the colliding envs are iterated together
+    the envs in vector registers (:func:`_glottis_lanes`, on an env-minor array), and so do
+    the posture steps when every env of the group takes one at that sample and none collides
+    (:func:`_posture_lanes`); otherwise the posture steps run env by env with the single-env
+    functions, the collision angles of the colliding envs iterated together
     (:func:`larynx_env.physics.posture_model.collision_angles`: their iterations
-    interleave); each env's tracts are stepped in their struct-of-arrays form, as
+    interleave). Each env's tracts are stepped in their struct-of-arrays form, as
     ``advance`` steps them. Every arithmetic expression is the single-env one, evaluated in
     the same order, so each env's results are bit for bit those of ``advance``. Arguments as
     :func:`advance_batch`; ``idx`` (int64[m]) selects the envs.
@@ -327,28 +334,6 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
     for i in range(0, idx.shape[0], LANES):
         _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
                        idx[i:min(idx.shape[0], i + LANES)])
-
-
-@njit(inline="always", error_model="numpy")
-def _odd_row(wv, e, lanes):
-    """:func:`larynx_env.physics.tract.soa_half_step_odd`'s junctions on row ``e`` of ``wv``."""
-    for i in range(lanes):
-        fa = wv[e, SOA_AO + i] * wv[e, SOA_FO + i]
-        ba = wv[e, SOA_AX + i] * wv[e, SOA_BE + i + 1]
-        d = wv[e, SOA_RA + i] * (fa - ba)
-        wv[e, SOA_FE + i + 1] = fa + d
-        wv[e, SOA_BO + i] = ba + d
-
-
-@njit(inline="always", error_model="numpy")
-def _even_row(wv, e, lanes):
-    """:func:`larynx_env.physics.tract.soa_half_step_even`'s junctions on row ``e`` of ``wv``."""
-    for i in range(lanes):
-        fa = wv[e, SOA_AE + i] * wv[e, SOA_FE + i]
-        ba = wv[e, SOA_AO + i] * wv[e, SOA_BO + i]
-        d = wv[e, SOA_RB + i] * (fa - ba)
-        wv[e, SOA_FO + i] = fa + d
-        wv[e, SOA_BE + i] = ba + d
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -373,10 +358,11 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
     coef = np.empty((m, N_TBCM_COEFS))         # tbcm_coefficients of each env
     gm = np.empty(m)
     geo = np.empty((m, 6))                     # cover-mass geometry of each env's current state
-    rates = np.empty((m, tissue.shape[1], 4))  # tissue quotients of each env (tissue_rates)
+    rates = np.empty((m, tissue.shape[1], N_RATES))   # tissue quotients of each env (tissue_rates)
     h = np.zeros(_NROWS * LANES)               # the glottis of every env, env-minor (_glottis_lanes)
     mp = min(LANES, (m + VECTOR - 1) // VECTOR * VECTOR)   # lanes stepped: whole vectors
     kk = np.empty(m, dtype=np.int64)           # 1-based index of each env's last sample
+    wn = np.empty(m)                           # this sample's noise draws
     live = np.ones(m, dtype=np.bool_)
     fail = np.zeros(m, dtype=np.bool_)        # a posture step of this sample was not finite
     for e in range(m):
@@ -409,8 +395,9 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
             h[r * LANES + e] = h[r * LANES]
     pq = np.zeros(_PQ_ROWS * LANES)            # the posture steps of the group, env-minor (_posture_lanes)
     for e in range(mp):
-        g = idx[e if e < m else 0]
-        r = rates[e if e < m else 0]
+        e0 = e if e < m else 0                 # padding lanes: lane 0's env
+        g = idx[e0]
+        r = rates[e0]
         for i in range(N_TISSUES):
             for j in range(N_TISSUE_PARAMS):
                 pq[(_PQ_TISSUE + i * N_TISSUE_PARAMS + j) * LANES + e] = tissue[g, i, j]
@@ -418,7 +405,7 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                 pq[(_PQ_RATES + i * N_RATES + j) * LANES + e] = r[i, j]
         for j in range(L.VF_SIZE):
             pq[(_PQ_VF + j) * LANES + e] = vf[g, j]
-        pq[_PQ_AE * LANES + e] = sup[g, L.TR_A1]
+        pq[_PQ_AE * LANES + e] = ae[e0]
     pf = np.zeros((m, 5))                      # posture forces of this sample's posture steps
     posture = np.zeros(m, dtype=np.bool_)
     col = np.zeros(m, dtype=np.int64)          # envs whose vocal processes collide ...
@@ -440,7 +427,7 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                 together = together and states[idx[e], L.X02] > 0.0   # vp_x of this state (P1)
             else:
                 together = False
-        if npost > 0 and together and m > 1:
+        if together:
             # the whole group at once, in vector registers (no collision: P12 is not needed)
             for e in range(mp):
                 g = idx[e if e < m else 0]
@@ -455,10 +442,7 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                 for i in range(_PQ_STATE):
                     st[i] = pq[i * LANES + e]
                 st[L.N_POSTURE] += 1.0
-                for i in range(6):             # the check reads the mass states
-                    st[_MASS[i]] = h[i * LANES + e]
-                if not posture_check(st):
-                    fail[e] = True
+                _check_posture(st, h, e, fail)
         elif npost > 0:
             ncol = 0
             for e in range(m):
@@ -486,15 +470,10 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
                     a = act[g, 0] if hold else act[g, s]
                     posture_joints(st, pf[e, 0], pf[e, 1], pf[e, 2], pf[e, 3], pf[e, 4], True, col_out[q])
                     _posture_done(st, h, e, vf[g], a[4], ae[e], coef, gm, geo, fail)
+        # glottis of every env (S2.3-S2.7, W7), across envs
         for e in range(m):
-            h[_W * LANES + e] = noise_w[idx[e], s]
-            h[_PSP * LANES + e] = be_s[e]                                         # (S2.3, W7)
-            h[_PEM * LANES + e] = be_u[e]
-            h[_PS * LANES + e] = p_sub[e]
-            h[_PE * LANES + e] = p_sup[e]
-        # glottis of every env (S2.4-S2.7), across envs; the padding lanes step lane 0's
-        # inputs from their own state (their results are not used)
-        _glottis_lanes(h, mp)
+            wn[e] = noise_w[idx[e], s]
+        _glottis_sample(h, m, mp, p_sub, p_sup, be_s, be_u, wn)
         # both tracts of each env (S2.8: first half-step, W5a-c, second half-step), as advance
         for e in range(m):
             if not live[e]:
@@ -502,10 +481,11 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
             g = idx[e]
             u = h[_U * LANES + e]
             b_end = wv[e, SOA_BO + e_u[e]]
+            w = wv[e]
             if short[e]:
-                _odd_row(wv, e, SOA_SHORT)
+                _odd(w, SOA_SHORT)
             else:
-                _odd_row(wv, e, L.NMAX - 1)
+                _odd(w, L.NMAX - 1)
             fe_s = k_s[e] * u + g_s[e] * be_s[e]
             fe_u = k_u[e] * u + g_u[e] * be_u[e]
             wv[e, SOA_FE] = fe_s
@@ -513,9 +493,9 @@ def _advance_lanes(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
             wv[e, SOA_BO + e_s[e]] = pl[g, s] + lung[e] * wv[e, SOA_FO + e_s[e]]
             wv[e, SOA_BO + e_u[e]] = g2[e] * phi2[e] + g1[e] * phi1[e] + g3[e] * b_end
             if short[e]:
-                _even_row(wv, e, SOA_SHORT)
+                _even(w, SOA_SHORT)
             else:
-                _even_row(wv, e, L.NMAX)
+                _even(w, L.NMAX)
             be_s[e] = wv[e, SOA_BE]
             be_u[e] = wv[e, SOA_BE + u0[e]]
             po[e] = l2[e] * phi2[e] + l1[e] * phi1[e] + l3[e] * po[e]
@@ -547,10 +527,17 @@ def _posture_done(st, h, e, vf, a_ta, ae, coef, gm, geo, fail):
     """After lane ``e``'s posture step: the rules (R1-R11), the posture-step caches into the
     glottis array, and the posture check (which, like the caches, reads the mass states)."""
     apply_rules(st, vf, a_ta)
-    for i in range(6):
-        st[_MASS[i]] = h[i * LANES + e]
+    _check_posture(st, h, e, fail)             # (writes back the mass states the caches read too)
     _posture_caches(st, e, ae, coef, gm, geo)
     _load_posture(h, e, st, coef, gm, geo)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _check_posture(st, h, e, fail):
+    """:func:`posture_check` of lane ``e``'s env after its posture step, with the mass
+    states it reads written back from the glottis array; ``fail[e]`` set if not finite."""
+    for i in range(6):
+        st[_MASS[i]] = h[i * LANES + e]
     if not posture_check(st):
         fail[e] = True
 
