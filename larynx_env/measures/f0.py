@@ -296,11 +296,18 @@ def f0_centred_row(xc, cs, scale, fs, lag_lo, lag_hi, nfft, threshold):
         pw[k] = spec[k].real * spec[k].real + spec[k].imag * spec[k].imag
     ac = np.fft.irfft(pw, nfft)               # linear autocorrelation at lags < nfft - n
     nl = lag_hi - lag_lo + 3                   # lags lag_lo - 1 .. lag_hi + 1
+    l0 = lag_lo - 1
+    # r[j] = ac[lag] / sqrt(cs[n - lag] * (etot - cs[lag])) at lag = l0 + j, read through
+    # slices with non-negative indices and the quotient selected, so that the loop runs in
+    # vector registers (the same IEEE operations per lag as element by element)
+    head = cs[l0:l0 + nl]
+    tail = cs[n - l0 - nl + 1:n - l0 + 1]      # tail[nl - 1 - j] = cs[n - l0 - j]
+    acl = ac[l0:l0 + nl]
     r = np.empty(nl)
     for j in range(nl):
-        lag = lag_lo - 1 + j
-        den = math.sqrt(max(cs[n - lag], 0.0) * max(etot - cs[lag], 0.0))
-        r[j] = ac[lag] / den if den > 1e-300 else 0.0
+        den = math.sqrt(max(tail[nl - 1 - j], 0.0) * max(etot - head[j], 0.0))
+        q = acl[j] / den
+        r[j] = q if den > 1e-300 else 0.0
     # local maxima strictly inside (three samples around each)
     rmax = -np.inf
     mid_max = -np.inf
