@@ -6,6 +6,7 @@ import numpy as np
 from . import layout as L
 from .constants import FS, N_TR, TABLE
 from .physics.kernel import advance, init_state
+from .physics.normal import standard_normal_into
 from .physics.posture_model import posture_advance
 from .physics.tissue import tissue_parameters
 from .variability import VariabilityProcess, variability_levels
@@ -145,7 +146,7 @@ class Simulator:
         """``(act, pl, w)`` for the kernel's next ``len(pl)`` samples: the noise draws, and the
         inputs with the variability applied (unchanged without it)."""
         n = pl.shape[0]
-        w = self._rng.standard_normal(n) if self.noise else np.zeros(n)
+        w = standard_normal_into(self._rng, np.empty(n)) if self.noise else np.zeros(n)   # N1
         return self.perturb(activation_rows, pl, w)
 
     def perturb(self, activation_rows: np.ndarray, pl: np.ndarray, w: np.ndarray):

@@ -30,6 +30,7 @@ import numpy as np
 from .. import layout as L
 from ..constants import ETA_LCOL, ETA_UCOL, L_F, LOSS_SUPRA, SEP_RATIO, read_csv
 from ..simulator import Simulator, posture_divergence_error, divergence_error, vf_dimensions
+from .normal import standard_normal_into
 from .posture_model import posture_advance
 from .tract import tract_parameters
 from ..validation import activation_vector
@@ -158,7 +159,7 @@ class BilateralSimulator(Simulator):
         float64[n, BI_N_OUT] outputs (``layout.OUT_*`` then ``bilateral_kernel.OUT_*``)."""
         act_l, act_r = _side_rows(activation_rows)
         n = pl.shape[0]
-        w = self.rng.standard_normal(n) if self.noise else np.zeros(n)
+        w = standard_normal_into(self.rng, np.empty(n)) if self.noise else np.zeros(n)
         out = np.empty((K.BI_N_OUT, n if record else 0)).T
         t0 = self.time
         bad = K.advance_bilateral(self.state, self.tissue, self.vf, self.sub, self.sup, act_l, act_r,
