@@ -350,3 +350,44 @@ def test_lane_posture_steps_equal_per_env_kernel():
                 assert np.array_equal(st, results[0][0])
                 assert np.array_equal(out, results[0][1])
                 assert (status == -1).all() and (results[0][2] == -1).all()
+
+
+def test_noise_generators_assigned_mid_episode():
+    # the batched noise draws follow each env's current generator: one replaced mid-episode
+    # by another PCG64, one by an MT19937 (drawn by NumPy, not the compiled loop), as the
+    # same assignment on separate envs
+    env_id, n_envs = "Larynx/PitchTarget-v0", 3
+    venv = LarynxVectorEnv(env_id, n_envs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
+    same(venv.reset(seed=4), sync.reset(seed=4), "reset")
+    rng = np.random.default_rng(1)
+    for t in range(6):
+        if t == 2:
+            for sims in ([e.sim for e in venv.envs], [e.unwrapped.sim for e in sync.envs]):
+                sims[0].rng = np.random.default_rng(77)
+                sims[2].rng = np.random.Generator(np.random.MT19937(78))
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        same(venv.step(a), sync.step(a), f"step {t}")
+    assert type(venv.envs[2].sim.rng.bit_generator) is np.random.MT19937
+    venv.close()
+    sync.close()
+
+
+def test_env_features_dict_as_separate_envs():
+    # each sub-env's features (LarynxEnv._feats, read by render and the per-env reward
+    # terms) are left as a row of the batch and built when read: the same names and values
+    env_id, n_envs = "Larynx/PitchLoudness-v0", 3
+    venv = LarynxVectorEnv(env_id, n_envs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
+    venv.reset(seed=6), sync.reset(seed=6)
+    rng = np.random.default_rng(2)
+    for t in range(3):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        venv.step(a), sync.step(a)
+        for i in range(n_envs):
+            f1, f2 = venv.envs[i]._feats, sync.envs[i].unwrapped._feats
+            assert list(f1) == list(f2) and len(f1) > 3
+            assert all(np.float64(f1[k]) == np.float64(f2[k]) for k in f1), (t, i)
+            assert venv.envs[i]._feats is f1             # built once per step
+    venv.close()
+    sync.close()

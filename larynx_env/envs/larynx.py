@@ -315,6 +315,23 @@ class LarynxEnv(gym.Env):
         """Episode time, s."""
         return self._t * self.dt
 
+    @property
+    def _feats(self) -> dict:
+        """The last step's features (name -> value, before clipping).
+
+        A vector env leaves them as a row of its batch, ``_feats_row = (names, values, i)``
+        with ``_feats_dict = None``; the dict is built from it when first read.
+        """
+        feats = self._feats_dict
+        if feats is None:
+            names, values, i = self._feats_row
+            feats = self._feats_dict = dict(zip(names, values[i].tolist()))
+        return feats
+
+    @_feats.setter
+    def _feats(self, feats: dict) -> None:
+        self._feats_dict = feats
+
     def _initial_activation(self) -> np.ndarray:
         """The task's initial activation, on both sides for a bilateral env (commanded)."""
         a = self.task.initial_activation()

@@ -10,6 +10,7 @@ those of ``num_envs`` separate ``LarynxEnv``s with the same seeds and actions.
 from __future__ import annotations
 
 import copy
+import operator
 
 import gymnasium as gym
 import numba
@@ -20,9 +21,11 @@ from gymnasium.vector.utils import batch_space
 from .. import layout as L
 from ..envs import features as F
 from ..envs.larynx import LarynxEnv, real_array
+from ..envs.tasks.base import Task
 from ..constants import FS, N_TR
 from ..simulator import SimulationError, divergence_error, onset_ramp, posture_divergence_error
 from ..physics.bilateral_kernel import advance_bilateral_batch
+from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
 from .kernel import advance_batch, advance_blocks, block_size, posture_batch, set_threads
 from .threads import ThreadTuner
 
@@ -186,6 +189,8 @@ class LarynxVectorEnv(VectorEnv):
         self._sub = np.stack([env.sim.sub for env in self.envs])
         self._sup = np.stack([env.sim.sup for env in self.envs])
         self._use_noise = np.array([env.sim.noise for env in self.envs], dtype=np.bool_)
+        self._noise_rngs = [None] * self.num_envs          # each env's generator and its state's address
+        self._noise_addresses = np.zeros(self.num_envs, dtype=np.uint64)
         n = e0.n_sub
         self._n = n
         self._variability = e0.sim.variability is not None
@@ -209,6 +214,8 @@ class LarynxVectorEnv(VectorEnv):
         self._target_names = tuple(f.name for f in e0.task.target_features)
         self._error_names = tuple(f.name for f in e0.task.error_features())   # option error_features
         self._batched_task = type(e0.task).batched()       # reward terms for all envs at once
+        # targets that Task.current_targets gives as a copy of task.targets (not time-varying)
+        self._constant_targets = type(e0.task).current_targets is Task.current_targets
         if self.phonation and e0.observation_names != self._value_names + self._target_names + self._error_names:
             raise AssertionError("observation layout differs from the batched assembly")
         self._obs_low, self._obs_high = e0._pack.low, e0._pack.high     # the single env's clip bounds
@@ -430,16 +437,32 @@ class LarynxVectorEnv(VectorEnv):
                 env._ps = ps_j
                 env._clipped_total += n_j
         if self.phonation:
-            for i in idx.tolist():
-                env = self.envs[i]
-                if env.sim.noise:
-                    env.sim.rng.standard_normal(out=self._w[i])
-                else:
-                    self._w[i] = 0.0
-                if self._variability:                        # as Simulator.kernel_inputs, after the noise draws
+            self._draw_noise(active)
+            if self._variability:                            # as Simulator.kernel_inputs, after the noise draws
+                for i in idx.tolist():
                     rows = self._act[i, :1] if e0.cfg.interpolation == "hold" else self._act[i]
-                    self._act[i], self._pl[i], self._w[i] = env.sim.perturb(rows, self._pl[i], self._w[i])
+                    self._act[i], self._pl[i], self._w[i] = self.envs[i].sim.perturb(rows, self._pl[i], self._w[i])
         return clipped
+
+    def _draw_noise(self, active) -> None:
+        """This step's aspiration-noise draws of the active envs into ``self._w``.
+
+        Each env draws from its own generator, exactly ``standard_normal`` of it (as
+        ``Simulator.kernel_inputs``); all envs at once, compiled and in parallel
+        (:mod:`larynx_env.physics.normal`), but those whose generator is not a PCG64 by NumPy.
+        """
+        rngs, addresses = self._noise_rngs, self._noise_addresses
+        for i, env in enumerate(self.envs):
+            rng = env.sim.rng
+            if rng is not rngs[i]:                       # a new episode's generator (or one assigned)
+                rngs[i] = rng
+                addresses[i] = state_address(rng)
+        draw = active & self._use_noise
+        by_numpy = draw & (addresses == 0)
+        mode = np.where(draw & ~by_numpy, ROW_DRAW, np.where(active & ~draw, ROW_ZERO, ROW_SKIP)).astype(np.int8)
+        fill_rows(addresses, mode, self._w)
+        for i in np.flatnonzero(by_numpy).tolist():
+            rngs[i].standard_normal(out=self._w[i])
 
     def _finish_each(self, active, clipped, t0, env_infos) -> None:
         """Env-by-env finish (simulation errors, posture tasks, envs being reset)."""
@@ -485,17 +508,24 @@ class LarynxVectorEnv(VectorEnv):
         B = self.num_envs
         values = np.concatenate((self._feat_out, self._cmd_act, self._cmd_ps[:, None] * 1e-3), axis=1)
         names = self._value_names
-        rows = values.tolist()
+        tnames = self._target_names
+        # the tasks' own targets when they are constant (Task.current_targets returns a copy
+        # of them) and only the batched terms read them, else each env's current targets
+        own = self._batched_task and self._constant_targets
         targets_l, times, trunc = [], [], []
-        for env, row in zip(self.envs, rows):
+        for i, env in enumerate(self.envs):
             env._t += 1
             t = env._t * env.dt
             times.append(t)
-            targets_l.append(env.task.current_targets(t))
-            env._feats = dict(zip(names, row))
+            targets_l.append(env.task.targets if own else env.task.current_targets(t))
+            env._feats_dict = None                       # the features dict, built when read (LarynxEnv._feats)
+            env._feats_row = (names, values, i)
             trunc.append(env.max_steps is not None and env._t >= env.max_steps)
-        tnames = self._target_names
-        tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
+        if len(tnames) > 1:
+            get = operator.itemgetter(*tnames)
+            tv = np.array([get(tg) for tg in targets_l], dtype=np.float64)
+        else:
+            tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
         if self._error_names:
             # the signed target errors (task option error_features), after the targets
             err = self.envs[0].task.batch_error_values({k: values[:, j] for j, k in enumerate(names)},
@@ -513,7 +543,7 @@ class LarynxVectorEnv(VectorEnv):
             terms_l = None
         else:
             terms_l, success, rewards = [], [], []
-            for env, row, targets in zip(self.envs, rows, targets_l):
+            for env, targets in zip(self.envs, targets_l):
                 task = env.task
                 terms = task.terms(env._feats, targets, env._act, env._ps)
                 rewards.append(float(task.reward(terms)))
@@ -558,6 +588,7 @@ class LarynxVectorEnv(VectorEnv):
             info["_success"] = masks[j + 4]
             return info
         infos = []
+        rows = values.tolist()
         for i in range(B):
             info = dict(zip(names, rows[i]))
             info.update(zip(tnames, tv[i].tolist()))
