@@ -154,8 +154,9 @@ def _warmup(vowel: str, params, activation: tuple, ps: float, warmup: float, win
         n5 = n // 5
         if n5:
             sim.run_posture(np.repeat(a[None, :], n5, axis=0))
-        return sim.get_state(), np.zeros((window_n, n_out))
-    win = np.zeros((window_n, n_out))
+        return sim.get_state(), np.zeros((n_out, window_n)).T
+    # each signal contiguous, as the envs' windows (LarynxEnv._win): resets copy it faster
+    win = np.zeros((n_out, window_n)).T
     if n:
         pl = ps * onset_ramp(1, n, N_TR)
         out = sim.run(a[None, :], pl)
@@ -319,13 +320,13 @@ class LarynxEnv(gym.Env):
     def _feats(self) -> dict:
         """The last step's features (name -> value, before clipping).
 
-        A vector env leaves them as a row of its batch, ``_feats_row = (names, values, i)``
-        with ``_feats_dict = None``; the dict is built from it when first read.
+        A vector env leaves them as row ``_feats_index`` of its batch ``_feats_values`` (columns
+        ``_feats_names``) with ``_feats_dict = None``; the dict is built from it when first read.
         """
         feats = self._feats_dict
         if feats is None:
-            names, values, i = self._feats_row
-            feats = self._feats_dict = dict(zip(names, values[i].tolist()))
+            row = self._feats_values[self._feats_index].tolist()
+            feats = self._feats_dict = dict(zip(self._feats_names, row))
         return feats
 
     @_feats.setter

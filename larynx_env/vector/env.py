@@ -189,6 +189,9 @@ class LarynxVectorEnv(VectorEnv):
         self._sub = np.stack([env.sim.sub for env in self.envs])
         self._sup = np.stack([env.sim.sup for env in self.envs])
         self._use_noise = np.array([env.sim.noise for env in self.envs], dtype=np.bool_)
+        self._sims = [env.sim for env in self.envs]
+        # each env's episode length in steps (0: none), as LarynxEnv._finish_step reads it
+        self._max_steps = np.array([env.max_steps or 0 for env in self.envs], dtype=np.int64)
         self._noise_rngs = [None] * self.num_envs          # each env's generator and its state's address
         self._noise_addresses = np.zeros(self.num_envs, dtype=np.uint64)
         n = e0.n_sub
@@ -201,6 +204,7 @@ class LarynxVectorEnv(VectorEnv):
             self._pl = np.zeros((B, n))
             self._w = np.zeros((B, n))
             self._out = np.zeros((B, n_out, n))
+            self._out_views = [self._out[i].T for i in range(B)]    # each env's last_output (samples x outputs)
         else:
             self._act = np.zeros((B, n // 5, 5))
             self._out = np.zeros((B, n // 5, L.N_POSTURE_OUT))
@@ -211,6 +215,8 @@ class LarynxVectorEnv(VectorEnv):
         self._feat_out = np.zeros((B, len(F.PHONATION_NAMES)))
         act_features = F.BILATERAL_ACTIVATION_FEATURES if self.bilateral else F.ACTIVATION_FEATURES
         self._value_names = F.PHONATION_NAMES + tuple(f.name for f in act_features) + (F.LUNG_FEATURE.name,)
+        for i, env in enumerate(self.envs):              # where each env finds its row of the batch features
+            env._feats_index, env._feats_names = i, self._value_names
         self._target_names = tuple(f.name for f in e0.task.target_features)
         self._error_names = tuple(f.name for f in e0.task.error_features())   # option error_features
         self._batched_task = type(e0.task).batched()       # reward terms for all envs at once
@@ -337,8 +343,9 @@ class LarynxVectorEnv(VectorEnv):
                 and (self._blocks or np.isfinite(self._out).all())):   # the block kernel checks finiteness
             # common case: every env stepped and is finite: slide all windows at once
             # (exactly LarynxEnv._apply_output for each env) and finish from the arrays
-            for i, env in enumerate(self.envs):
-                env.last_output = self._out[i].T         # valid until the next step
+            for env, view in zip(self.envs, self._out_views):
+                if env.last_output is not view:
+                    env.last_output = view               # valid until the next step
             start = F.slide_and_features(self._win_bufs, self._win_start, self._wins.shape[2], self._out,
                                          self._feat_cols, *self._feat_args, self._feat_out)
             self._win_start = start
@@ -406,8 +413,8 @@ class LarynxVectorEnv(VectorEnv):
                 self.envs[i]._parse_action(actions[i])     # raises the single env's message
             lo, hi = float(self.single_action_space.low[0]), float(self.single_action_space.high[0])
             out_of = (a < lo) | (a > hi)
-            clipped[idx] = np.count_nonzero(out_of, axis=1)
             if out_of.any():
+                clipped[idx] = out_of.sum(axis=1)
                 a = np.clip(a, lo, hi)
             a = e0.command_units(a)
             cfg, task = e0.cfg, e0.task
@@ -431,11 +438,13 @@ class LarynxVectorEnv(VectorEnv):
             k0 = self._states[idx, L.N_SAMPLE] + 1
             for j in np.flatnonzero(k0 < N_TR):                # lung-pressure onset ramp (first steps only)
                 self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
-            for env, act_j, ps_j, n_j in zip([self.envs[i] for i in idx], new_act, new_ps.tolist(),
-                                            clipped[idx].tolist()):
+            envs = self.envs if idx.size == B else [self.envs[i] for i in idx.tolist()]
+            for env, act_j, ps_j in zip(envs, new_act, new_ps.tolist()):
                 env._act = act_j
                 env._ps = ps_j
-                env._clipped_total += n_j
+            if out_of.any():
+                for env, n_j in zip(envs, clipped[idx].tolist()):
+                    env._clipped_total += n_j
         if self.phonation:
             self._draw_noise(active)
             if self._variability:                            # as Simulator.kernel_inputs, after the noise draws
@@ -452,11 +461,12 @@ class LarynxVectorEnv(VectorEnv):
         (:mod:`larynx_env.physics.normal`), but those whose generator is not a PCG64 by NumPy.
         """
         rngs, addresses = self._noise_rngs, self._noise_addresses
-        for i, env in enumerate(self.envs):
-            rng = env.sim.rng
-            if rng is not rngs[i]:                       # a new episode's generator (or one assigned)
-                rngs[i] = rng
-                addresses[i] = state_address(rng)
+        current = [sim._rng for sim in self._sims]
+        if any([a is not b for a, b in zip(current, rngs)]):
+            for i, rng in enumerate(current):
+                if rng is not rngs[i]:                   # a new episode's generator (or one assigned)
+                    rngs[i] = rng
+                    addresses[i] = state_address(rng)
         draw = active & self._use_noise
         by_numpy = draw & (addresses == 0)
         mode = np.where(draw & ~by_numpy, ROW_DRAW, np.where(active & ~draw, ROW_ZERO, ROW_SKIP)).astype(np.int8)
@@ -512,20 +522,21 @@ class LarynxVectorEnv(VectorEnv):
         # the tasks' own targets when they are constant (Task.current_targets returns a copy
         # of them) and only the batched terms read them, else each env's current targets
         own = self._batched_task and self._constant_targets
-        targets_l, times, trunc = [], [], []
-        for i, env in enumerate(self.envs):
+        envs = self.envs
+        for env in envs:
             env._t += 1
-            t = env._t * env.dt
-            times.append(t)
-            targets_l.append(env.task.targets if own else env.task.current_targets(t))
             env._feats_dict = None                       # the features dict, built when read (LarynxEnv._feats)
-            env._feats_row = (names, values, i)
-            trunc.append(env.max_steps is not None and env._t >= env.max_steps)
-        if len(tnames) > 1:
-            get = operator.itemgetter(*tnames)
-            tv = np.array([get(tg) for tg in targets_l], dtype=np.float64)
+            env._feats_values = values                   # (row env._feats_index, columns env._feats_names)
+        steps = np.array([env._t for env in envs], dtype=np.int64)
+        times = steps * envs[0].dt                       # env._t * env.dt of each env (one dt for all)
+        trunc = (self._max_steps > 0) & (steps >= self._max_steps)
+        targets_l = ([env.task.targets for env in envs] if own else
+                     [env.task.current_targets(t) for env, t in zip(envs, times.tolist())])
+        if tnames:
+            get = operator.itemgetter(*tnames)           # one name: the value, else a tuple of them
+            tv = np.array([get(tg) for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
         else:
-            tv = np.array([[tg[k] for k in tnames] for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
+            tv = np.empty((B, 0))
         if self._error_names:
             # the signed target errors (task option error_features), after the targets
             err = self.envs[0].task.batch_error_values({k: values[:, j] for j, k in enumerate(names)},
@@ -552,9 +563,8 @@ class LarynxVectorEnv(VectorEnv):
             self._rewards[:] = rewards
             success = np.array(success, dtype=np.bool_)
         self._truncations[:] = trunc
-        for i in np.flatnonzero(self._truncations):
+        for i in np.flatnonzero(self._truncations).tolist():
             self.envs[i]._phase = "ended"
-        times = np.array(times, dtype=np.float64)
         self._terminations[:] = False
         vt = np.concatenate((values, tv), axis=1)                   # unclipped: the infos' values
         obs = np.where(np.isfinite(vt), vt, 0.0)
