@@ -342,12 +342,10 @@ class Packer:
 
     def __call__(self, *dicts) -> np.ndarray:
         """Values looked up in ``dicts`` in turn (missing -> 0), NaN -> 0, clipped to the bounds."""
-        def get(k):
-            for d in dicts:
-                if k in d:
-                    return d[k]
-            return 0.0
-        v = np.array([get(k) for k in self.names], dtype=np.float64)
+        merged = {}
+        for d in reversed(dicts):                      # the first dict holding a name gives its value
+            merged.update(d)
+        v = np.array([merged.get(k, 0.0) for k in self.names], dtype=np.float64)
         v[~np.isfinite(v)] = 0.0
         return np.minimum(np.maximum(v, self.low), self.high).astype(np.float32)
 

@@ -425,7 +425,7 @@ class LarynxEnv(gym.Env):
         else:
             self.sim.reset(self._effective(self._act))
             self._win[:] = 0.0
-        self.last_output = self._win[-self.n_sub:].copy()
+        self.last_output = self._win[-self.n_sub:].copy(order="K")     # signal-contiguous, as the window
         physics = None
         if self.cfg.start == "phonating" and self.task.phonation:
             physics = _warmup_features(self.cfg.vowel, self.cfg.params,

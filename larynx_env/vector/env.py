@@ -431,11 +431,12 @@ class LarynxVectorEnv(VectorEnv):
                     new_ps = np.clip(old_ps + cfg.max_delta * span * a[:, 5], cfg.ps_min, cfg.ps_max)
                 else:
                     new_ps = np.full(idx.size, float(task.lung_pressure()))
-            self._act[idx, 0] = new_act
-            self._pl[idx] = new_ps[:, None]
-            self._cmd_act[idx] = new_act
-            self._cmd_ps[idx] = new_ps
-            k0 = self._states[idx, L.N_SAMPLE] + 1
+            sel = slice(None) if idx.size == B else idx        # every env active: no fancy indexing
+            self._act[sel, 0] = new_act
+            self._pl[sel] = new_ps[:, None]
+            self._cmd_act[sel] = new_act
+            self._cmd_ps[sel] = new_ps
+            k0 = self._states[sel, L.N_SAMPLE] + 1
             for j in np.flatnonzero(k0 < N_TR):                # lung-pressure onset ramp (first steps only)
                 self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
             envs = self.envs if idx.size == B else [self.envs[i] for i in idx.tolist()]
