@@ -24,6 +24,11 @@ running beside them, and prints each mode's rate and its ratio to 1 thread; then
 process, a 1-thread and an adaptive vector env stepped in alternating blocks (the ratio
 of neighbouring blocks is less noisy on a shared machine).
 
+``--parts`` measures only where the native env-step's time goes at ``--num-envs`` (default
+64), on 1 and 2 threads: kernel, window features, action preparation and noise draws,
+finish (targets, rewards, observations, infos), the rest, and the steps that reset envs
+(``larynx_env.vector.profile.step_parts``, wall-clock timers around each part).
+
 Every mode runs in a process of its own (no mode's objects, garbage collections or
 threads slow another's). Each configuration is measured in 3 rounds in which the single
 env and every mode run for ``--seconds / 3`` in turn; a mode's number is its best run,
@@ -364,7 +369,22 @@ def main(argv=None) -> int:
     p.add_argument("--threads-study", action="store_true",
                    help="native 1 / 2 / adaptive threads at --num-envs (default 64), with and without competitors")
     p.add_argument("--competitors", type=int, default=1, help="CPU-bound processes of --threads-study's loaded run")
+    p.add_argument("--parts", action="store_true",
+                   help="only the per-part time of the native env-step at --num-envs (default 64), "
+                        "1 and 2 threads (larynx_env.vector.profile)")
     args = p.parse_args(argv)
+    if args.parts:
+        from larynx_env.vector.profile import format_parts, step_parts
+        n = 64 if args.num_envs == p.get_default("num_envs") else int(args.num_envs.split(",")[0])
+        if n < 1:
+            p.error("--num-envs: expected an integer >= 1")
+        results = [step_parts(args.env, n, threads=t) for t in (1, 2)]
+        print(f"{args.env}, {n} envs: wall time per env-step, best of 5 rounds of 200 steps")
+        print(format_parts(results))
+        if args.json:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(json.dumps({"env": args.env, "parts": results}, indent=2))
+        return 0
     if args.threads_study:
         if args.competitors < 1:
             p.error("--competitors: expected an integer >= 1")
