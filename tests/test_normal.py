@@ -124,3 +124,29 @@ def test_compiled_loop_itself():
     N._fill(N._address(g1), a)
     assert np.array_equal(a, g2.standard_normal(a.size))
     assert _same_state(g1, g2)
+
+
+def test_shared_generator_across_threads():
+    # one generator drawn from by several threads at once: each call's draws are one
+    # contiguous piece of the generator's stream (the bit generator's lock is held, as
+    # NumPy holds it), and together the pieces are the stream's first k * n draws
+    import threading
+    n, calls, nthreads = 100_000, 8, 4
+    g = np.random.default_rng(31)
+    pieces = [[] for _ in range(nthreads)]
+
+    def work(j):
+        for _ in range(calls):
+            pieces[j].append(N.standard_normal_into(g, np.empty(n)).copy())
+    threads = [threading.Thread(target=work, args=(j,)) for j in range(nthreads)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    stream = np.random.default_rng(31).standard_normal(n * calls * nthreads).reshape(-1, n)
+    index = {row[:4].tobytes(): k for k, row in enumerate(stream)}
+    found = sorted(index[p[:4].tobytes()] for ps in pieces for p in ps)
+    assert found == list(range(calls * nthreads))
+    for ps in pieces:
+        for p in ps:
+            assert np.array_equal(p, stream[index[p[:4].tobytes()]])

@@ -14,8 +14,9 @@ the generator continues exactly as if NumPy had drawn. Other bit generators (a
 use compares both on a few seeds (rare ziggurat branches included) and falls back to
 NumPy for good if they differ (e.g. a future NumPy with another state layout).
 
-Not thread-safe for one generator (NumPy's lock is not taken): each generator must be
-drawn from by one thread at a time, as each simulator's is.
+:func:`standard_normal_into` holds the bit generator's lock while it draws, as NumPy
+does. :func:`fill_rows` takes no locks: each generator there must not be drawn from by
+another thread at the same time (the vector env's generators are its envs' own).
 """
 from __future__ import annotations
 
@@ -183,7 +184,8 @@ def standard_normal_into(rng: np.random.Generator, out: np.ndarray) -> np.ndarra
     generator, a 1-D C-contiguous float64 ``out``). Returns ``out``."""
     address = state_address(rng)
     if address and out.ndim == 1 and out.dtype == np.float64 and out.flags.c_contiguous:
-        _fill(address, out)
+        with rng.bit_generator.lock:
+            _fill(address, out)
     else:
         out[...] = rng.standard_normal(out.shape)
     return out
