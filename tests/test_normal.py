@@ -150,3 +150,11 @@ def test_shared_generator_across_threads():
     for ps in pieces:
         for p in ps:
             assert np.array_equal(p, stream[index[p[:4].tobytes()]])
+
+
+def test_state_address_from_capsule():
+    # the state address read from the generator's capsule is the one NumPy's ctypes interface gives
+    for seed in (0, 5, 2**50):
+        g = np.random.default_rng(seed)
+        assert N._capsule_address(g.bit_generator) == int(g.bit_generator.ctypes.state_address)
+        assert N.state_address(g) == int(g.bit_generator.ctypes.state_address)

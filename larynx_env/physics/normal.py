@@ -20,6 +20,8 @@ another thread at the same time (the vector env's generators are its envs' own).
 """
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
@@ -167,8 +169,31 @@ def _self_check() -> bool:
     return True
 
 
+_capsule_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+_capsule_pointer.restype = ctypes.c_void_p
+_capsule_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
+_from_capsule: bool | None = None
+
+
 def _address(rng: np.random.Generator) -> int:
-    return int(rng.bit_generator.ctypes.state_address)
+    """The bit generator's state address: the first field of its ``bitgen_t`` (read from the
+    generator's capsule: ~1 us, where building ``bit_generator.ctypes`` the first time for a
+    generator costs ~10 us), or ``ctypes.state_address`` if the two ever disagree."""
+    global _from_capsule
+    bg = rng.bit_generator
+    if _from_capsule is None:
+        try:
+            probe = np.random.default_rng(0).bit_generator
+            _from_capsule = _capsule_address(probe) == int(probe.ctypes.state_address)
+        except (AttributeError, ValueError, TypeError, OSError):    # pragma: no cover
+            _from_capsule = False
+    if _from_capsule:
+        return _capsule_address(bg)
+    return int(bg.ctypes.state_address)                            # pragma: no cover
+
+
+def _capsule_address(bg) -> int:
+    return ctypes.c_void_p.from_address(_capsule_pointer(bg.capsule, b"BitGenerator")).value or 0
 
 
 def state_address(rng: np.random.Generator) -> int:
