@@ -1,6 +1,8 @@
 """Stateful phonation simulator driven in chunks (used by ``simulate`` and the environments)."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from . import layout as L
@@ -72,8 +74,17 @@ def onset_ramp(first_sample: int, n: int, n_tr: int = N_TR) -> np.ndarray:
     ramp = np.ones(n)
     m = min(n, n_tr - first_sample)          # samples with index < n_tr
     if n_tr > 0 and m > 0:
-        ramp[:m] = np.sin(0.5 * np.pi * np.arange(first_sample, first_sample + m) / n_tr)
+        ramp[:m] = _ramp_part(int(first_sample), int(m), int(n_tr))
     return ramp
+
+
+@lru_cache(maxsize=32)
+def _ramp_part(first_sample: int, m: int, n_tr: int) -> np.ndarray:
+    """The ramp's ``m`` samples before ``n_tr`` from ``first_sample`` (cached, read-only:
+    simulations and episodes start with the same ones)."""
+    part = np.sin(0.5 * np.pi * np.arange(first_sample, first_sample + m) / n_tr)
+    part.flags.writeable = False
+    return part
 
 
 class Simulator:
