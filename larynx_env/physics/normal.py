@@ -5,14 +5,16 @@ seed must keep giving the same stream. NumPy draws one normal in ~11 ns on the m
 of docs/performance.md; the compiled loop here draws the same numbers, bit for bit, in
 ~3 ns, and a batch of generators in parallel (one per vector env, numba threads).
 
-It is NumPy's algorithm for the default bit generator, read from its public C-level
-interface (``bit_generator.ctypes.state_address``): the PCG64 step (the 128-bit LCG with
+It is NumPy's algorithm for the default bit generator, on the state that its public
+C-level interface points at (``bit_generator.capsule``'s ``bitgen_t``, the address that
+``bit_generator.ctypes.state_address`` also gives): the PCG64 step (the 128-bit LCG with
 the XSL-RR output) and the 256-level ziggurat of ``random_standard_normal`` (its tables are
 numba's copy of NumPy's). The state is read from and written back to the generator, so
 the generator continues exactly as if NumPy had drawn. Other bit generators (a
 ``Generator(MT19937(...))`` passed as ``seed``) are drawn by NumPy. A self-check on first
 use compares both on a few seeds (rare ziggurat branches included) and falls back to
-NumPy for good if they differ (e.g. a future NumPy with another state layout).
+NumPy for good if they differ (e.g. a future NumPy with another state layout, or a
+build without 128-bit integers, MSVC's, which stores the state's halves high first).
 
 :func:`standard_normal_into` holds the bit generator's lock while it draws, as NumPy
 does. :func:`fill_rows` takes no locks: each generator there must not be drawn from by
