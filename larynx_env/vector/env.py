@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import operator
+from collections.abc import Mapping
 
 import gymnasium as gym
 import numba
@@ -54,6 +55,25 @@ def make_vector(num_envs: int = 1, task: str = "PitchTarget", max_episode_steps=
 
 
 _MISSING = object()
+
+
+class _Columns(Mapping):
+    """Name -> column of a batch array (a view), made when looked up: what the tasks' batched
+    reward terms read of the features (``{k: values[:, j]}`` without building every column)."""
+
+    __slots__ = ("_values", "_index")
+
+    def __init__(self, values: np.ndarray, index: dict):
+        self._values, self._index = values, index
+
+    def __getitem__(self, key):
+        return self._values[:, self._index[key]]
+
+    def __iter__(self):
+        return iter(self._index)
+
+    def __len__(self):
+        return len(self._index)
 
 
 def merge_infos(env_infos: list) -> dict:
@@ -190,10 +210,14 @@ class LarynxVectorEnv(VectorEnv):
         self._sup = np.stack([env.sim.sup for env in self.envs])
         self._use_noise = np.array([env.sim.noise for env in self.envs], dtype=np.bool_)
         self._sims = [env.sim for env in self.envs]
+        expect = (self.num_envs,) + self.single_action_space.shape
+        rng = f"[{self.single_action_space.low[0]:g}, {self.single_action_space.high[0]:g}]"
+        self._action_expect = (expect, rng, f"expected an array of shape {expect} with real values in {rng}")
         # each env's episode length in steps (0: none), as LarynxEnv._finish_step reads it
         self._max_steps = np.array([env.max_steps or 0 for env in self.envs], dtype=np.int64)
         self._noise_rngs = [None] * self.num_envs          # each env's generator and its state's address
         self._noise_addresses = np.zeros(self.num_envs, dtype=np.uint64)
+        self._noise_all = None                             # (mode, NumPy rows) of a step of all envs
         n = e0.n_sub
         self._n = n
         self._variability = e0.sim.variability is not None
@@ -215,6 +239,7 @@ class LarynxVectorEnv(VectorEnv):
         self._feat_out = np.zeros((B, len(F.PHONATION_NAMES)))
         act_features = F.BILATERAL_ACTIVATION_FEATURES if self.bilateral else F.ACTIVATION_FEATURES
         self._value_names = F.PHONATION_NAMES + tuple(f.name for f in act_features) + (F.LUNG_FEATURE.name,)
+        self._value_index = {k: j for j, k in enumerate(self._value_names)}
         for i, env in enumerate(self.envs):              # where each env finds its row of the batch features
             env._feats_index, env._feats_names = i, self._value_names
         self._target_names = tuple(f.name for f in e0.task.target_features)
@@ -299,9 +324,8 @@ class LarynxVectorEnv(VectorEnv):
         self._check_open("step")
         if self._needs_reset:
             raise gym.error.ResetNeeded(f"{self.env_id}: step() before reset(); call reset() first")
-        expect = (self.num_envs,) + self.single_action_space.shape
-        rng = f"[{self.single_action_space.low[0]:g}, {self.single_action_space.high[0]:g}]"
-        actions = real_array(actions, "actions", f"expected an array of shape {expect} with real values in {rng}")
+        expect, rng, msg = self._action_expect
+        actions = real_array(actions, "actions", msg)
         if actions.shape != expect:
             raise ValueError(f"actions: expected shape {expect} with values in {rng}, got {actions.shape}")
         if self._tuner is not None:
@@ -437,8 +461,9 @@ class LarynxVectorEnv(VectorEnv):
             self._cmd_act[sel] = new_act
             self._cmd_ps[sel] = new_ps
             k0 = self._states[sel, L.N_SAMPLE] + 1
-            for j in np.flatnonzero(k0 < N_TR):                # lung-pressure onset ramp (first steps only)
-                self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
+            if k0.size and k0.min() < N_TR:                    # lung-pressure onset ramp (first steps only)
+                for j in np.flatnonzero(k0 < N_TR).tolist():
+                    self._pl[idx[j]] *= onset_ramp(int(k0[j]), self._n, N_TR)
             envs = self.envs if idx.size == B else [self.envs[i] for i in idx.tolist()]
             for env, act_j, ps_j in zip(envs, new_act, new_ps.tolist()):
                 env._act = act_j
@@ -468,11 +493,19 @@ class LarynxVectorEnv(VectorEnv):
                 if rng is not rngs[i]:                   # a new episode's generator (or one assigned)
                     rngs[i] = rng
                     addresses[i] = state_address(rng)
-        draw = active & self._use_noise
-        by_numpy = draw & (addresses == 0)
-        mode = np.where(draw & ~by_numpy, ROW_DRAW, np.where(active & ~draw, ROW_ZERO, ROW_SKIP)).astype(np.int8)
+            self._noise_all = None
+        all_active = bool(active.all())
+        if all_active and self._noise_all is not None:   # the common step: every env, no generator changed
+            mode, by_numpy = self._noise_all
+        else:
+            draw = active & self._use_noise
+            by_numpy = np.flatnonzero(draw & (addresses == 0)).tolist()
+            mode = np.where(draw & (addresses != 0), ROW_DRAW,
+                            np.where(active & ~draw, ROW_ZERO, ROW_SKIP)).astype(np.int8)
+            if all_active:
+                self._noise_all = (mode, by_numpy)
         fill_rows(addresses, mode, self._w)
-        for i in np.flatnonzero(by_numpy).tolist():
+        for i in by_numpy:
             rngs[i].standard_normal(out=self._w[i])
 
     def _finish_each(self, active, clipped, t0, env_infos) -> None:
@@ -540,14 +573,14 @@ class LarynxVectorEnv(VectorEnv):
             tv = np.empty((B, 0))
         if self._error_names:
             # the signed target errors (task option error_features), after the targets
-            err = self.envs[0].task.batch_error_values({k: values[:, j] for j, k in enumerate(names)},
+            err = self.envs[0].task.batch_error_values(_Columns(values, self._value_index),
                                                        {k: tv[:, j] for j, k in enumerate(tnames)})
             tv = np.concatenate((tv, np.stack([err[k] for k in self._error_names], axis=1)), axis=1)
             tnames = tnames + self._error_names
         if self._batched_task:
             # every env's task has the options of env 0's: its batched forms serve all
             task = self.envs[0].task
-            feats_b = {k: values[:, j] for j, k in enumerate(names)}
+            feats_b = _Columns(values, self._value_index)
             targets_b = {k: tv[:, j] for j, k in enumerate(tnames)}
             terms_b = task.batch_terms(feats_b, targets_b, self._cmd_act, self._cmd_ps)
             self._rewards[:] = task.batch_reward(terms_b)
@@ -564,8 +597,9 @@ class LarynxVectorEnv(VectorEnv):
             self._rewards[:] = rewards
             success = np.array(success, dtype=np.bool_)
         self._truncations[:] = trunc
-        for i in np.flatnonzero(self._truncations).tolist():
-            self.envs[i]._phase = "ended"
+        if trunc.any():
+            for i in np.flatnonzero(trunc).tolist():
+                self.envs[i]._phase = "ended"
         self._terminations[:] = False
         vt = np.concatenate((values, tv), axis=1)                   # unclipped: the infos' values
         obs = np.where(np.isfinite(vt), vt, 0.0)
