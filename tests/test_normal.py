@@ -74,14 +74,16 @@ def test_non_contiguous_out_by_numpy():
 
 
 def test_rows_modes():
+    # fill_rows, what the vector env draws its rows with: ROW_DRAW rows from each state,
+    # ROW_ZERO rows zeroed, ROW_SKIP rows (the vector env's NumPy rows) left alone
     B, n = 6, 441
     rngs = [np.random.default_rng(i) for i in range(B)]
-    rngs[4] = np.random.Generator(np.random.MT19937(4))      # drawn by NumPy
     ref = [np.random.default_rng(i) for i in range(B)]
-    ref[4] = np.random.Generator(np.random.MT19937(4))
-    mode = [N.ROW_DRAW, N.ROW_ZERO, N.ROW_SKIP, N.ROW_DRAW, N.ROW_DRAW, N.ROW_DRAW]
+    addresses = np.array([N.state_address(g) for g in rngs], dtype=np.uint64)
+    assert np.all(addresses != 0)
+    mode = np.array([N.ROW_DRAW, N.ROW_ZERO, N.ROW_SKIP, N.ROW_DRAW, N.ROW_SKIP, N.ROW_DRAW], dtype=np.int8)
     out = np.full((B, n), 7.0)
-    N.standard_normal_rows(rngs, out, mode)
+    N.fill_rows(addresses, mode, out)
     for b in range(B):
         if mode[b] == N.ROW_DRAW:
             assert np.array_equal(out[b], ref[b].standard_normal(n)), b
@@ -93,21 +95,12 @@ def test_rows_modes():
         assert _same_state(rngs[b], ref[b]), b
 
 
-def test_rows_rejects_bad_out():
-    with pytest.raises(ValueError, match="out"):
-        N.standard_normal_rows([np.random.default_rng(0)], np.empty((1, 4), dtype=np.float32), [N.ROW_DRAW])
-
-
 def test_fallback_when_check_fails(monkeypatch):
     # a NumPy whose state layout differs fails the self-check: every draw is then NumPy's
     monkeypatch.setattr(N, "_checked", False)
     g1, g2 = _pair(3)
     assert N.state_address(g1) == 0
     assert np.array_equal(N.standard_normal_into(g1, np.empty(64)), g2.standard_normal(64))
-    out = np.empty((2, 16))
-    rngs = [np.random.default_rng(1), np.random.default_rng(2)]
-    N.standard_normal_rows(rngs, out, [N.ROW_DRAW, N.ROW_DRAW])
-    assert np.array_equal(out[1], np.random.default_rng(2).standard_normal(16))
 
 
 def test_self_check_detects_a_wrong_stream(monkeypatch):

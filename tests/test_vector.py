@@ -373,6 +373,24 @@ def test_noise_generators_assigned_mid_episode():
     sync.close()
 
 
+def test_noise_rows_by_numpy_when_compiled_draws_are_off(monkeypatch):
+    # were the compiled draws to fail their self-check, every env's rows are NumPy's own
+    # draws: the same steps as separate envs
+    from larynx_env.physics import normal
+    monkeypatch.setattr(normal, "_checked", False)
+    env_id, n_envs = "Larynx/PitchTarget-v0", 3
+    venv = LarynxVectorEnv(env_id, n_envs)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
+    same(venv.reset(seed=5), sync.reset(seed=5), "reset")
+    rng = np.random.default_rng(3)
+    for t in range(3):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        same(venv.step(a), sync.step(a), f"step {t}")
+    assert not venv._noise_addresses.any()
+    venv.close()
+    sync.close()
+
+
 def test_env_features_dict_as_separate_envs():
     # each sub-env's features (LarynxEnv._feats, read by render and the per-env reward
     # terms) are left as a row of the batch and built when read: the same names and values

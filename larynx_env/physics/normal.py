@@ -37,7 +37,7 @@ else:
     _TABLES = (np.asarray(ki_double, dtype=np.uint64), np.asarray(wi_double, dtype=np.float64),
                np.asarray(fi_double, dtype=np.float64))
 
-__all__ = ["standard_normal_into", "standard_normal_rows", "state_address", "compiled_draws",
+__all__ = ["standard_normal_into", "state_address", "compiled_draws",
            "fill_rows", "ROW_ZERO", "ROW_DRAW", "ROW_SKIP"]
 
 # PCG_DEFAULT_MULTIPLIER_128 of NumPy's pcg64.h
@@ -216,25 +216,3 @@ def standard_normal_into(rng: np.random.Generator, out: np.ndarray) -> np.ndarra
     else:
         out[...] = rng.standard_normal(out.shape)
     return out
-
-
-def standard_normal_rows(rngs, out: np.ndarray, mode: np.ndarray) -> None:
-    """Row ``b`` of ``out`` (float64[B, n], C-contiguous) = the next ``n`` draws of
-    ``rngs[b].standard_normal`` where ``mode[b]`` is ROW_DRAW, zeros where it is ROW_ZERO,
-    untouched where ROW_SKIP: the compiled rows in parallel on numba's threads, the rows of
-    other bit generators by NumPy."""
-    if not (out.ndim == 2 and out.dtype == np.float64 and out.flags.c_contiguous):
-        raise ValueError("out: expected a C-contiguous float64 array of shape (B, n)")
-    addresses = np.zeros(out.shape[0], dtype=np.uint64)
-    mode = np.array(mode, dtype=np.int8)
-    numpy_rows = []
-    for b in np.flatnonzero(mode == ROW_DRAW).tolist():
-        a = state_address(rngs[b])
-        if a:
-            addresses[b] = a
-        else:
-            numpy_rows.append(b)
-            mode[b] = ROW_SKIP
-    fill_rows(addresses, mode, out)
-    for b in numpy_rows:
-        rngs[b].standard_normal(out=out[b])
