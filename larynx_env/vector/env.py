@@ -437,7 +437,8 @@ class LarynxVectorEnv(VectorEnv):
                 self.envs[i]._parse_action(actions[i])     # raises the single env's message
             lo, hi = float(self.single_action_space.low[0]), float(self.single_action_space.high[0])
             out_of = (a < lo) | (a > hi)
-            if out_of.any():
+            any_clipped = bool(out_of.any())
+            if any_clipped:
                 clipped[idx] = out_of.sum(axis=1)
                 a = np.clip(a, lo, hi)
             a = e0.command_units(a)
@@ -468,7 +469,7 @@ class LarynxVectorEnv(VectorEnv):
             for env, act_j, ps_j in zip(envs, new_act, new_ps.tolist()):
                 env._act = act_j
                 env._ps = ps_j
-            if out_of.any():
+            if any_clipped:
                 for env, n_j in zip(envs, clipped[idx].tolist()):
                     env._clipped_total += n_j
         if self.phonation:
