@@ -355,6 +355,20 @@ def threads_ab(env_id: str, n: int, seconds: float, competitors: int, blocks: in
             p.join(timeout=10)
 
 
+def _one_size(p, args) -> int:
+    """The number of envs of ``--threads-study`` and ``--parts``: the first of ``--num-envs``
+    when it is given, else 64."""
+    if args.num_envs == p.get_default("num_envs"):
+        return 64
+    try:
+        n = int(args.num_envs.split(",")[0])
+    except ValueError:
+        p.error(f"--num-envs: expected an integer >= 1, got {args.num_envs!r}")
+    if n < 1:
+        p.error(f"--num-envs: expected an integer >= 1, got {args.num_envs!r}")
+    return n
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="Larynx/PitchTarget-v0")
@@ -375,9 +389,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.parts:
         from larynx_env.vector.profile import format_parts, step_parts
-        n = 64 if args.num_envs == p.get_default("num_envs") else int(args.num_envs.split(",")[0])
-        if n < 1:
-            p.error("--num-envs: expected an integer >= 1")
+        n = _one_size(p, args)
         results = [step_parts(args.env, n, threads=t) for t in (1, 2)]
         print(f"{args.env}, {n} envs: wall time per env-step, best of 5 rounds of 200 steps")
         print(format_parts(results))
@@ -388,7 +400,7 @@ def main(argv=None) -> int:
     if args.threads_study:
         if args.competitors < 1:
             p.error("--competitors: expected an integer >= 1")
-        n = 64 if args.num_envs == p.get_default("num_envs") else int(args.num_envs.split(",")[0])
+        n = _one_size(p, args)
         import os
         print(f"{args.env}, {n} envs, {os.cpu_count()} cores (load average before: "
               f"{', '.join(f'{x:.1f}' for x in os.getloadavg())})", flush=True)

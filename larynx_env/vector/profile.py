@@ -85,21 +85,10 @@ def step_parts(env_id: str = "Larynx/PitchTarget-v0", num_envs: int = 64, thread
         for i in range(warmup):
             env.step(actions[i % 50])
         best = None
-        for _ in range(rounds):
-            sums: dict = {}
-            n_plain, n_reset, t_reset = 0, 0, 0.0
-            for i in range(steps):
-                totals: dict = {}
-                resets = bool(env._autoreset_envs.any())
-                with _timers(totals):
-                    env.step(actions[i % 50])
-                if resets:
-                    n_reset += 1
-                    t_reset += totals["step"]
-                else:
-                    n_plain += 1
-                    for k, v in totals.items():
-                        sums[k] = sums.get(k, 0.0) + v
+        totals: dict = {}                              # this step's time per part (the timers add to it)
+        with _timers(totals):
+            rounds_run = [_round(env, actions, steps, totals) for _ in range(rounds)]
+        for sums, n_plain, n_reset, t_reset in rounds_run:
             if not n_plain:
                 continue
             per = {k: v / n_plain / num_envs * 1e6 for k, v in sums.items()}
@@ -117,6 +106,25 @@ def step_parts(env_id: str = "Larynx/PitchTarget-v0", num_envs: int = 64, thread
         return best
     finally:
         env.close()
+
+
+def _round(env, actions, steps: int, totals: dict) -> tuple:
+    """``steps`` steps under the timers (which add to ``totals``): the summed parts of the
+    steps without resets, their number, the number of steps with resets and their time (s)."""
+    sums: dict = {}
+    n_plain, n_reset, t_reset = 0, 0, 0.0
+    for i in range(steps):
+        totals.clear()
+        resets = bool(env._autoreset_envs.any())
+        env.step(actions[i % 50])
+        if resets:
+            n_reset += 1
+            t_reset += totals["step"]
+        else:
+            n_plain += 1
+            for k, v in totals.items():
+                sums[k] = sums.get(k, 0.0) + v
+    return sums, n_plain, n_reset, t_reset
 
 
 def format_parts(results: list) -> str:
