@@ -36,7 +36,11 @@ def same(a, b, path=""):
         assert np.array_equal(a, b), path
 
 
-def run_both(env_id, n_envs, steps, mode=AutoresetMode.NEXT_STEP, seed=3, action_seed=0, **config):
+def run_both(env_id, n_envs, steps, mode=AutoresetMode.NEXT_STEP, seed=3, action_seed=0, after_step=None,
+             **config):
+    """Step the batched env and a SyncVectorEnv of separate envs with the same seeds and
+    actions, asserting equal results; ``after_step(t, venv, sync)`` runs after each step.
+    Returns the number of episode ends."""
     venv = LarynxVectorEnv(env_id, n_envs, autoreset_mode=mode, **config)
     kwargs = gym_make_kwargs(env_id, config)        # episode_length -> gymnasium's max_episode_steps
     sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **kwargs) for _ in range(n_envs)],
@@ -50,6 +54,8 @@ def run_both(env_id, n_envs, steps, mode=AutoresetMode.NEXT_STEP, seed=3, action
         s1, s2 = venv.step(a), sync.step(a)
         same(s1, s2, f"step {t}")
         dones += int(np.sum(s1[2] | s1[3]))
+        if after_step is not None:
+            after_step(t, venv, sync)
     venv.close()
     sync.close()
     return dones
@@ -356,21 +362,14 @@ def test_noise_generators_assigned_mid_episode():
     # the batched noise draws follow each env's current generator: one replaced mid-episode
     # by another PCG64, one by an MT19937 (drawn by NumPy, not the compiled loop), as the
     # same assignment on separate envs
-    env_id, n_envs = "Larynx/PitchTarget-v0", 3
-    venv = LarynxVectorEnv(env_id, n_envs)
-    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
-    same(venv.reset(seed=4), sync.reset(seed=4), "reset")
-    rng = np.random.default_rng(1)
-    for t in range(6):
-        if t == 2:
+    def assign(t, venv, sync):
+        if t == 1:
             for sims in ([e.sim for e in venv.envs], [e.unwrapped.sim for e in sync.envs]):
                 sims[0].rng = np.random.default_rng(77)
                 sims[2].rng = np.random.Generator(np.random.MT19937(78))
-        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
-        same(venv.step(a), sync.step(a), f"step {t}")
-    assert type(venv.envs[2].sim.rng.bit_generator) is np.random.MT19937
-    venv.close()
-    sync.close()
+        if t == 5:
+            assert type(venv.envs[2].sim.rng.bit_generator) is np.random.MT19937
+    run_both("Larynx/PitchTarget-v0", 3, 6, seed=4, action_seed=1, after_step=assign)
 
 
 def test_noise_rows_by_numpy_when_compiled_draws_are_off(monkeypatch):
@@ -378,34 +377,19 @@ def test_noise_rows_by_numpy_when_compiled_draws_are_off(monkeypatch):
     # draws: the same steps as separate envs
     from larynx_env.physics import normal
     monkeypatch.setattr(normal, "_checked", False)
-    env_id, n_envs = "Larynx/PitchTarget-v0", 3
-    venv = LarynxVectorEnv(env_id, n_envs)
-    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
-    same(venv.reset(seed=5), sync.reset(seed=5), "reset")
-    rng = np.random.default_rng(3)
-    for t in range(3):
-        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
-        same(venv.step(a), sync.step(a), f"step {t}")
-    assert not venv._noise_addresses.any()
-    venv.close()
-    sync.close()
+
+    def numpy_rows(t, venv, sync):
+        assert not venv._noise_addresses.any()
+    run_both("Larynx/PitchTarget-v0", 3, 3, seed=5, action_seed=3, after_step=numpy_rows)
 
 
 def test_env_features_dict_as_separate_envs():
     # each sub-env's features (LarynxEnv._feats, read by render and the per-env reward
     # terms) are left as a row of the batch and built when read: the same names and values
-    env_id, n_envs = "Larynx/PitchLoudness-v0", 3
-    venv = LarynxVectorEnv(env_id, n_envs)
-    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
-    venv.reset(seed=6), sync.reset(seed=6)
-    rng = np.random.default_rng(2)
-    for t in range(3):
-        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
-        venv.step(a), sync.step(a)
-        for i in range(n_envs):
+    def features_equal(t, venv, sync):
+        for i in range(venv.num_envs):
             f1, f2 = venv.envs[i]._feats, sync.envs[i].unwrapped._feats
             assert list(f1) == list(f2) and len(f1) > 3
             assert all(np.float64(f1[k]) == np.float64(f2[k]) for k in f1), (t, i)
             assert venv.envs[i]._feats is f1             # built once per step
-    venv.close()
-    sync.close()
+    run_both("Larynx/PitchLoudness-v0", 3, 3, seed=6, action_seed=2, after_step=features_equal)
