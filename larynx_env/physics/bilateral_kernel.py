@@ -185,7 +185,7 @@ def _contact_area(st, a_u, a_l):
     return st[L.LG] * (st[L.TU] * a_u + st[L.TL] * a_l)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def two_fold_step(st_l, st_r, ps, pe, ae, mp):
     """Advance both folds by one sample (``@TwoFolds/Simulate.m``); returns P_col (Pa)."""
     g = two_fold_geometry(st_l, st_r)                                               # (T2', T3')
@@ -216,7 +216,7 @@ def subglottal_step_half_lung(f, b, tp, u, pl):
         _scatter(f, b, att, refl, j)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def posture_side(st, tissue, vf, a, mp):
     """Posture step and rules of one side (S2'.2)."""
     posture_step(st, tissue, a)

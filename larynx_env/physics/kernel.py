@@ -23,7 +23,7 @@ from .flow import aspiration_noise, glottal_flow_pre, inverse_reduced_area, visc
 from .posture_model import posture_step_pre, tissue_rates, update_posture_outputs
 from .record import record_sample
 from .rules import apply_rules
-from .tbcm import N_TBCM_COEFS, cover_geometry, membranous_area, tbcm_advance, tbcm_coefficients
+from .tbcm import geometry_pre, membranous_area, state_body, state_coefs, state_masses, store_masses, tbcm_lane
 from .tract import (
     SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_SHORT, boundary_coefficients, soa_half_step_even, soa_half_step_odd,
     tracts_soa, tracts_soa_store,
@@ -128,10 +128,13 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
     ae = sup[L.TR_A1]
     inv_ae = 1.0 / ae
     inv_a_star = inverse_reduced_area(ae, sub[L.TR_A1])
-    c = np.empty(N_TBCM_COEFS)
-    tbcm_coefficients(state, ae, c)
+    # the TBCM's mass states, body-cover parameters and coefficients live in registers
+    # (tuples) between posture steps: tbcm_advance's arithmetic (tbcm_lane), no array traffic
+    mass = state_masses(state)
+    body = state_body(state)
+    c = state_coefs(state, ae)
     gm = viscous_term(state[L.TG])
-    g = cover_geometry(state, c)
+    g = geometry_pre(mass[0], mass[2], body[0], body[1], body[2], c[11], c[12])   # cover_geometry
     rates = tissue_rates(tissue)
     k0 = int(state[L.N_SAMPLE])
     u = state[L.U_LAST]
@@ -144,14 +147,17 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
             a = act[0] if hold else act[s]
             posture_step_pre(state, tissue, rates, a)
             apply_rules(state, vf, a[4])
-            tbcm_coefficients(state, ae, c)
+            body = state_body(state)
+            c = state_coefs(state, ae)
             gm = viscous_term(state[L.TG])
-            g = cover_geometry(state, c)
+            g = geometry_pre(mass[0], mass[2], body[0], body[1], body[2], c[11], c[12])
+            store_masses(state, mass)                                              # posture_check reads x_l, x_b
             if not posture_check(state):
                 bad = s
         ps_plus = be_s                                                             # (S2.3, W7)
         pe_minus = be_u
-        p_col, g = tbcm_advance(state, p_sub, p_sup, c, g)                         # (S2.4)
+        xu, vu, xl, vl, xb, vb, p_col, g = tbcm_lane(mass, body, c, g, p_sub, p_sup, False)   # (S2.4)
+        mass = (xu, vu, xl, vl, xb, vb)
         am = max(0.0, min(g[4], g[5]))                                             # (S2.5, T4)
         ag = am + state[L.A_PGO]
         ug = glottal_flow_pre(ag, ps_plus, pe_minus, inv_ae, inv_a_star, gm)       # (S2.6)
@@ -177,11 +183,12 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
         p_sup = be_u + fe_u
         u_lips = lip * (phi1 - w[SOA_BO + e_u])                                    # (W7)
         if record:
-            record_sample(out, s, ag, am, state[L.A_PGO], u, ug, po, p_sub, p_sup, state[L.XU], state[L.XL],
-                          state[L.XB], state[L.STRAIN], state[L.X02], p_col, u_lips, pl[s])
-        if bad >= 0 or not sample_check(state[L.XU], u, p_col, ag, po, p_sub, p_sup, u_lips):
+            record_sample(out, s, ag, am, state[L.A_PGO], u, ug, po, p_sub, p_sup, xu, xl, xb,
+                          state[L.STRAIN], state[L.X02], p_col, u_lips, pl[s])
+        if bad >= 0 or not sample_check(xu, u, p_col, ag, po, p_sub, p_sup, u_lips):
             bad = s
             break
+    store_masses(state, mass)
     state[L.N_SAMPLE] = k0 + (n if bad < 0 else bad + 1)
     state[L.U_LAST] = u
     state[L.P_COL] = p_col

@@ -156,7 +156,7 @@ def posture_step(state, tissue, act):
     posture_step_pre(state, tissue, tissue_rates(tissue), act)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def posture_step_pre(state, tissue, rates, act):
     """:func:`posture_step` with the tissue quotients :func:`tissue_rates` given."""
     fx, fy, tq, f_ct, f_vf = posture_forces_pre(state, tissue, rates, act)

@@ -88,7 +88,7 @@ def _intraglottal_pressures(a_u, a_l, tu, tl, ps, pe, ae, spr=SEP_RATIO):
     return _intraglottal_pressures_pre(a_u, a_l, tu, tl, t, tl / t, 1.0 / tu, 1.0 / tl, ps, pe, 1.0 / ae, spr)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _intraglottal_pressures_pre(a_u, a_l, tu, tl, t, tl_t, inv_tu, inv_tl, ps, pe, inv_ae, spr):
     """:func:`_intraglottal_pressures` with t = T_l + T_u, T_l / t, 1/T_u, 1/T_l and 1/A_e
     given (fixed between posture steps): products instead of divisions."""
@@ -192,9 +192,34 @@ def tbcm_coefficients(state, ae, c):
     (float64[N_TBCM_COEFS]): the damping roots sqrt(m_u k_u), sqrt(m_l k_l),
     -2 zeta_b sqrt(m_b k_b) (T8); 1/m_u, 1/m_l, 1/m_b (T12); t = T_l + T_u, T_l/t, 1/T_u,
     1/T_l, 1/A_e (T10); 1/max(0, x02), 1/max(0, x01) (T2; 0 for a zero width)."""
-    (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]) = coefs_lane(
-        state[L.TU], state[L.TL], state[L.X02], state[L.X01], state[L.MU], state[L.KU], state[L.ML], state[L.KL],
-        state[L.MB], state[L.KB], ae)
+    (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]) = state_coefs(state, ae)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def state_coefs(state, ae):
+    """:func:`tbcm_coefficients` of ``state`` as a tuple (what :func:`tbcm_lane` takes)."""
+    return coefs_lane(state[L.TU], state[L.TL], state[L.X02], state[L.X01], state[L.MU], state[L.KU], state[L.ML],
+                      state[L.KL], state[L.MB], state[L.KB], ae)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def state_masses(state):
+    """The mass states (x_u, v_u, x_l, v_l, x_b, v_b) of ``state`` (m, m/s), as :func:`tbcm_lane` takes them."""
+    return state[L.XU], state[L.VU], state[L.XL], state[L.VL], state[L.XB], state[L.VB]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def store_masses(state, mass):
+    """Write the mass states ``mass`` (:func:`state_masses`) into ``state``."""
+    state[L.XU], state[L.VU], state[L.XL], state[L.VL], state[L.XB], state[L.VB] = mass
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def state_body(state):
+    """The body-cover parameters (x01, x02, L_g, T_u, T_l, k_u, k_l, k_c, k_b) of ``state``, as
+    :func:`tbcm_lane` takes them (fixed between posture steps)."""
+    return (state[L.X01], state[L.X02], state[L.LG], state[L.TU], state[L.TL], state[L.KU], state[L.KL],
+            state[L.KC], state[L.KB])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -226,16 +251,9 @@ def tbcm_advance(state, ps, pe, c, g):
     state (valid until x01, x02 or L_g change, i.e. until the next posture step).
     """
     xu, vu, xl, vl, xb, vb, p_col, g_new = tbcm_lane(
-        (state[L.XU], state[L.VU], state[L.XL], state[L.VL], state[L.XB], state[L.VB]),
-        (state[L.X01], state[L.X02], state[L.LG], state[L.TU], state[L.TL],
-         state[L.KU], state[L.KL], state[L.KC], state[L.KB]),
+        state_masses(state), state_body(state),
         (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]), g, ps, pe, False)
-    state[L.XU] = xu
-    state[L.VU] = vu
-    state[L.XL] = xl
-    state[L.VL] = vl
-    state[L.XB] = xb
-    state[L.VB] = vb
+    store_masses(state, (xu, vu, xl, vl, xb, vb))
     return p_col, g_new
 
 

@@ -208,7 +208,7 @@ def _even(w, lanes):
 SOA_SHORT = 48
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def soa_half_step_odd(w, short):
     """Junctions 1, 3, ..., N-3 of both tracts (the first half-step, W4, W6), over
     :data:`SOA_SHORT` lanes if ``short`` (hs + hu <= SOA_SHORT) else all but the last.
@@ -225,7 +225,7 @@ def soa_half_step_odd(w, short):
         _odd(w, L.NMAX - 1)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def soa_half_step_even(w, short):
     """Junctions 0, 2, ..., N-2 of both tracts (the second half-step, W4, W6); lanes as
     :func:`soa_half_step_odd` (all of them when not short)."""
