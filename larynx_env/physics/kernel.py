@@ -5,10 +5,12 @@ with the posture step (and the rules) at every 5th sample (S2). :func:`init_stat
 builds the initial state (S0).
 
 What changes only at posture steps (damping roots, reciprocals of the masses, thicknesses
-and widths: :func:`larynx_env.physics.tbcm.tbcm_coefficients`; the viscous flow term; the tissue
+and widths: :func:`larynx_env.physics.tbcm.state_coefs`; the viscous flow term; the tissue
 quotients) is computed once per posture step or per call, the geometry of the cover
 masses once per sample, and the tracts are stepped in their struct-of-arrays form
-(:func:`larynx_env.physics.tract.tracts_soa`). The batched kernel
+(:func:`larynx_env.physics.tract.tracts_soa`). The loop calls no function: its callees
+are inlined, and the TBCM's mass states, body-cover parameters and coefficients stay in
+registers (tuples) between posture steps. The batched kernel
 (:func:`larynx_env.vector.kernel.advance_block`) evaluates the same expressions, so the
 two agree bit for bit.
 """
