@@ -1,0 +1,96 @@
+"""numba's on-disk cache of the package is keyed by all of its compiled sources
+(larynx_env._jit_cache): a cached caller never runs a stale copy of an edited callee."""
+from __future__ import annotations
+
+import importlib.util
+import sys
+import textwrap
+
+import larynx_env  # noqa: F401  (installs the locators)
+from larynx_env import _jit_cache as J
+
+
+def test_package_functions_use_the_package_locators():
+    from larynx_env.physics import kernel
+    from larynx_env.vector import kernel as vkernel
+    for f in (kernel.advance, vkernel.advance_blocks):
+        loc = f._cache._impl.locator
+        assert isinstance(loc, J._PackageStampMixin)
+        stamp = loc.get_source_stamp()
+        assert stamp[1] == J.package_digest() == J.sources_digest()
+
+
+def test_digest_follows_numba_sources_only(tmp_path):
+    (tmp_path / "a.py").write_text("import numba\n")
+    (tmp_path / "b.py").write_text("x = 1\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "c.py").write_text("from numba import njit\n")
+    d0 = J.sources_digest(tmp_path)
+    (tmp_path / "b.py").write_text("x = 2\n")                 # no numba: not part of the digest
+    (tmp_path / "__pycache__").mkdir()
+    (tmp_path / "__pycache__" / "d.py").write_text("import numba\n")
+    assert J.sources_digest(tmp_path) == d0
+    (tmp_path / "sub" / "c.py").write_text("from numba import njit  # edited\n")
+    d1 = J.sources_digest(tmp_path)
+    assert d1 != d0
+    (tmp_path / "sub" / "c.py").rename(tmp_path / "c.py")     # the same bytes under another path
+    assert J.sources_digest(tmp_path) not in (d0, d1)
+
+
+def _load(path, name):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        del sys.modules[name]
+    return mod
+
+
+_SOURCE = textwrap.dedent("""
+    from numba import njit
+
+    @njit(cache=True)
+    def f(x):
+        return x + 1.0
+""")
+
+
+def test_a_changed_digest_invalidates_the_cache(tmp_path, monkeypatch):
+    """The file of a cached function is unchanged, another compiled source changed (the
+    digest): the cache is not used and the function is compiled again."""
+    path = tmp_path / "jitmod.py"
+    path.write_text(_SOURCE)
+    monkeypatch.setattr(J, "ROOT", tmp_path.resolve())       # tmp_path plays the package
+    monkeypatch.setattr(J, "_digest", "digest-A")
+    m1 = _load(path, "jitmod_a1")
+    assert isinstance(m1.f._cache._impl.locator, J._PackageStampMixin)
+    assert m1.f(1.0) == 2.0
+    assert m1.f.stats.cache_misses and not m1.f.stats.cache_hits       # compiled and saved
+    m2 = _load(path, "jitmod_a2")
+    assert m2.f(1.0) == 2.0
+    assert m2.f.stats.cache_hits and not m2.f.stats.cache_misses       # loaded: same digest
+    monkeypatch.setattr(J, "_digest", "digest-B")
+    m3 = _load(path, "jitmod_b")
+    assert m3.f(1.0) == 2.0
+    assert m3.f.stats.cache_misses and not m3.f.stats.cache_hits       # the stale entry is not used
+
+
+def test_functions_outside_the_package_keep_numba_locators(tmp_path):
+    path = tmp_path / "othermod.py"
+    path.write_text(_SOURCE)
+    m = _load(path, "othermod")
+    assert not isinstance(m.f._cache._impl.locator, J._PackageStampMixin)
+    assert m.f(1.0) == 2.0
+
+
+def test_install_is_idempotent():
+    from numba.core import caching
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+    before = list(impl._locator_classes)
+    assert J.install() is True
+    assert list(impl._locator_classes) == before
+    assert sum(isinstance(c, type) and issubclass(c, J._PackageStampMixin) for c in before) == 3
+    from larynx_env.physics import kernel
+    assert J._inside(kernel.__file__) and not J._inside(__file__)
