@@ -25,12 +25,16 @@ _digest: str | None = None
 
 def sources_digest(root: Path = ROOT) -> str:
     """SHA-1 of the relative paths and contents of the ``.py`` files under ``root`` that
-    mention numba (sorted by path; ``__pycache__`` skipped)."""
+    mention numba (sorted by path; ``__pycache__`` skipped; an unreadable file counts by its
+    path, so that the import never fails here)."""
     h = hashlib.sha1()
     for p in sorted(root.rglob("*.py")):
         if "__pycache__" in p.parts:
             continue
-        data = p.read_bytes()
+        try:
+            data = p.read_bytes()
+        except OSError:                          # unreadable: its name still counts
+            data = b"numba: unreadable"
         if b"numba" not in data:
             continue
         h.update(p.relative_to(root).as_posix().encode())

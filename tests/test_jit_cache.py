@@ -94,3 +94,18 @@ def test_install_is_idempotent():
     assert sum(isinstance(c, type) and issubclass(c, J._PackageStampMixin) for c in before) == 3
     from larynx_env.physics import kernel
     assert J._inside(kernel.__file__) and not J._inside(__file__)
+
+
+def test_an_unreadable_source_does_not_break_the_import(tmp_path, monkeypatch):
+    (tmp_path / "a.py").write_text("import numba\n")
+    (tmp_path / "b.py").write_text("import numba  # b\n")
+    d0 = J.sources_digest(tmp_path)
+    real = type(tmp_path).read_bytes
+
+    def read_bytes(self):
+        if self.name == "b.py":
+            raise PermissionError(13, "Permission denied")
+        return real(self)
+    monkeypatch.setattr(type(tmp_path), "read_bytes", read_bytes)
+    d1 = J.sources_digest(tmp_path)
+    assert isinstance(d1, str) and d1 != d0
