@@ -48,7 +48,7 @@ def package_digest() -> str:
     """:func:`sources_digest` of this package, computed once per process."""
     global _digest
     if _digest is None:
-        _digest = sources_digest()
+        _digest = sources_digest(ROOT)
     return _digest
 
 

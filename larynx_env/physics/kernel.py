@@ -136,7 +136,9 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
     body = state_body(state)
     c = state_coefs(state, ae)
     gm = viscous_term(state[L.TG])
-    g = geometry_pre(mass[0], mass[2], body[0], body[1], body[2], c[11], c[12])   # cover_geometry
+    # cover_geometry's arithmetic on the tuples (cover_geometry(state, c) here and at the
+    # posture steps, the mass states stored first, made simulate() ~6 % slower with recording)
+    g = geometry_pre(mass[0], mass[2], body[0], body[1], body[2], c[11], c[12])
     rates = tissue_rates(tissue)
     k0 = int(state[L.N_SAMPLE])
     u = state[L.U_LAST]

@@ -572,16 +572,15 @@ class LarynxVectorEnv(VectorEnv):
             tv = np.array([get(tg) for tg in targets_l], dtype=np.float64).reshape(B, len(tnames))
         else:
             tv = np.empty((B, 0))
+        feats_b = _Columns(values, self._value_index)   # the batched task forms' features
         if self._error_names:
             # the signed target errors (task option error_features), after the targets
-            err = self.envs[0].task.batch_error_values(_Columns(values, self._value_index),
-                                                       {k: tv[:, j] for j, k in enumerate(tnames)})
+            err = self.envs[0].task.batch_error_values(feats_b, {k: tv[:, j] for j, k in enumerate(tnames)})
             tv = np.concatenate((tv, np.stack([err[k] for k in self._error_names], axis=1)), axis=1)
             tnames = tnames + self._error_names
         if self._batched_task:
             # every env's task has the options of env 0's: its batched forms serve all
             task = self.envs[0].task
-            feats_b = _Columns(values, self._value_index)
             targets_b = {k: tv[:, j] for j, k in enumerate(tnames)}
             terms_b = task.batch_terms(feats_b, targets_b, self._cmd_act, self._cmd_ps)
             self._rewards[:] = task.batch_reward(terms_b)
