@@ -111,6 +111,66 @@ def test_batch_rows_equal_single_windows():
         assert dict(zip(F.PHONATION_NAMES, row)) == F.phonation_features(w, 1e-3)
 
 
+def _mixed_windows(k: int, seed: int) -> np.ndarray:
+    """``k`` windows (float64[k, N_OUT, W]): voiced at several f0, unvoiced noise, silence."""
+    rng = np.random.default_rng(seed)
+    wins = []
+    for j in range(k):
+        kind = j % 4
+        f0 = 95.0 + 37.0 * j
+        if kind == 2:                          # jitter below the A_g gate: unvoiced
+            ag = 5e-6 + 0.2e-6 * np.sin(2 * np.pi * f0 * T)
+        elif kind == 3:                        # silence: f0 not searched at all
+            ag = np.zeros(W)
+        else:
+            ag = 8e-6 * (1.0 + np.sin(2 * np.pi * f0 * T)) + 1e-7 * rng.standard_normal(W)
+        ug = 1e-4 * np.sin(2 * np.pi * f0 * T) ** 3 if kind != 3 else np.zeros(W)
+        wins.append(window(ag, ug, rng.standard_normal(W), rng.standard_normal(W) * 1e-5))
+    return np.ascontiguousarray(np.stack(wins).transpose(0, 2, 1))
+
+
+@pytest.mark.parametrize("group", [1, 2, 3, 5, 8])
+def test_groups_of_windows_give_each_window_its_own_features(group):
+    """group_features computes the FFTs of a group as 2-D transforms, with rows moved
+    about (the searched windows first, the voiced flows after the pressures): every
+    window's features are bit for bit those it gets alone, whatever group it is in."""
+    sigs = _mixed_windows(11, seed=group)
+    args = F.analysis_args(W, 1e-3)
+    alone = np.zeros((sigs.shape[0], len(F.PHONATION_NAMES)))
+    for b in range(sigs.shape[0]):
+        F.window_features(sigs[b], *args, alone[b])
+    assert (alone[:, 7] > 0).sum() >= 4 and (alone[:, 7] == 0).sum() >= 4     # voiced and unvoiced both
+    grouped = np.full_like(alone, np.nan)
+    for b0 in range(0, sigs.shape[0], group):
+        F.group_features(sigs, b0, min(sigs.shape[0], b0 + group), 0, W, *args, grouped)
+    assert np.array_equal(grouped, alone)
+
+
+def test_fft_rows_do_not_depend_on_the_rows_beside_them():
+    """What group_features relies on: numba's 2-D real FFTs (rocket-fft) give each row the
+    same bits whatever the number of rows and the row's place among them."""
+    from numba import njit
+
+    @njit
+    def rfft2(x, n):
+        return np.fft.rfft(x, n)
+
+    @njit
+    def irfft2(x, n):
+        return np.fft.irfft(x, n)
+
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((11, W))
+    for nfft in (2048, fft_length(W + 884)):
+        full = rfft2(x, nfft)
+        inv = irfft2(np.abs(full) ** 2, nfft)
+        for k in (1, 2, 3, 4, 7):
+            for start in (0, 11 - k):
+                part = rfft2(x[start:start + k], nfft)
+                assert np.array_equal(part, full[start:start + k])
+                assert np.array_equal(irfft2(np.abs(part) ** 2, nfft), inv[start:start + k])
+
+
 def test_single_env_window_is_the_last_samples_as_it_slides_and_wraps():
     """The single env's analysis window slides inside a buffer (moved back to its start
     every LarynxEnv.WINDOW_STEPS steps): after every step it holds exactly the last

@@ -11,11 +11,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+import numba
 from numba import njit, prange
 
 from .. import layout as L
 from ..constants import FS, RHO
-from ..measures import f0_centred_row, f0_lag_range
+from ..measures import f0_from_autocorrelation, f0_lag_range, f0_searchable
 
 P_REF = 2.0e-5          # Pa
 VOICING_THRESHOLD = 0.5
@@ -121,6 +122,14 @@ def _peak(spec, fc, bw, df):
     return b
 
 
+#: windows analysed together: their FFTs run as the rows of 2-D transforms, which numba's
+#: FFT (rocket-fft's ducc0) computes in vector registers several rows at a time; a row's
+#: result is the same whatever rows are beside it (tests/test_features.py checks it)
+FFT_GROUP = 8
+# the statistics of a window's time-domain pass (the columns of group_features' ``st``)
+_AG_MAX, _AG_MIN, _AG_SUM, _SCALE, _UG_MAX, _UG_MIN, _DROP, _P2, _PCOL, _N_ST = range(10)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def window_features(sig, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
     """The phonation features of one window, in :data:`PHONATION_NAMES` order, into ``out``.
@@ -128,12 +137,67 @@ def window_features(sig, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_a
     ``sig`` is float64[N_OUT, W]: one analysis window, a row per output signal
     (``layout.OUT_*``). Values are in the units of :data:`PHONATION_FEATURES`, unclipped.
     """
-    window_features_at(sig, 0, sig.shape[1], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out)
+    group_features(sig[np.newaxis], 0, 1, 0, sig.shape[1], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi,
+                   nfft_ac, out[np.newaxis])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def window_features_at(buf, start, n, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
-    """:func:`window_features` of the window ``buf[:, start:start + n]`` (same arithmetic)."""
+def group_features(bufs, b0, b1, start, n, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
+    """:func:`window_features` of the windows ``bufs[b, :, start:start + n]``, ``b0 <= b < b1``,
+    into ``out[b]``: each window's time-domain pass, then the group's FFTs as 2-D
+    transforms (the windows whose f0 is searched, then the pressure spectra of all and
+    the flow spectra of the voiced), then each window's features from its rows."""
+    G = b1 - b0
+    st = np.empty((G, _N_ST))
+    xc = np.empty((G, n))
+    cs = np.empty((G, n + 1))
+    y = np.empty((2 * G, n))                    # rows 0..G-1: windowed P_o; G..: windowed U_g
+    for g in range(G):
+        _time_pass(bufs[b0 + g], start, n, w, st[g], xc[g], cs[g], y[g], y[G + g])
+    # f0 (S5: normalised autocorrelation): the searchable windows' rows moved to the front
+    row = np.full(G, -1, dtype=np.int64)
+    m = 0
+    for g in range(G):
+        if f0_searchable(cs[g], st[g, _SCALE], lag_lo, lag_hi):
+            if m != g:
+                xc[m] = xc[g]
+            row[g] = m
+            m += 1
+    f0 = np.zeros(G)
+    voicing = np.zeros(G)
+    if m:
+        spec = np.fft.rfft(xc[:m], nfft_ac)
+        pw = np.empty((m, spec.shape[1]))
+        for j in range(m):
+            for k in range(spec.shape[1]):
+                pw[j, k] = spec[j, k].real * spec[j, k].real + spec[j, k].imag * spec[j, k].imag
+        ac = np.fft.irfft(pw, nfft_ac)          # linear autocorrelation at lags < nfft_ac - n
+        for g in range(G):
+            if row[g] >= 0:
+                f0[g], voicing[g] = f0_from_autocorrelation(ac[row[g]], cs[g], fs, lag_lo, lag_hi,
+                                                            VOICING_THRESHOLD)
+    for g in range(G):
+        f0[g], voicing[g] = _gated(f0[g], voicing[g], st[g, _AG_MAX] - st[g, _AG_MIN])
+    # spectra: P_o of every window, U_g of the voiced ones (for H1-H2) behind them
+    m = G
+    for g in range(G):
+        row[g] = -1
+        if f0[g] > 0.0:
+            if m != G + g:
+                y[m] = y[G + g]
+            row[g] = m
+            m += 1
+    spec_y = np.fft.rfft(y[:m], nfft)
+    for g in range(G):
+        _window_result(bufs[b0 + g], start, n, st[g], f0[g], voicing[g], spec_y[g],
+                       spec_y[row[g]] if row[g] >= 0 else spec_y[g], x02_rest, distance, fs, nfft, out[b0 + g])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _time_pass(buf, start, n, w, st, xc, cs, y_p, y_u):
+    """The time-domain pass over the window ``buf[:, start:start + n]``: extremes and sums
+    into ``st`` (columns ``_AG_MAX`` ...), the centred glottal area ``xc`` and its running
+    energy ``cs``, the Hann-windowed centred pressure ``y_p`` and flow ``y_u``."""
     stop = start + n
     ag, ug, po = buf[L.OUT_AG, start:stop], buf[L.OUT_U, start:stop], buf[L.OUT_PO, start:stop]
     ulips, pcol = buf[L.OUT_ULIPS, start:stop], buf[L.OUT_PCOL, start:stop]
@@ -159,74 +223,92 @@ def window_features_at(buf, start, n, x02_rest, distance, fs, w, nfft, lag_lo, l
             d = ulips[i] - ulips[i - 1]
             p2 += d * d
     m_ag, m_ug, m_po = ag_sum / n, ug_sum / n, po_sum / n
-    xc = np.empty(n)
-    cs = np.empty(n + 1)
+    # the running energy carried in a register (a chain through cs[i] in memory costs ~3x;
+    # the same additions in the same order), the windowed signals in loops of their own
     cs[0] = 0.0
-    y_u = np.empty(n)
-    y_p = np.empty(n)
+    acc = 0.0
     for i in range(n):
-        xc[i] = ag[i] - m_ag
-        cs[i + 1] = cs[i] + xc[i] * xc[i]
+        x = ag[i] - m_ag
+        xc[i] = x
+        acc += x * x
+        cs[i + 1] = acc
+    for i in range(n):
         y_u[i] = (ug[i] - m_ug) * w[i]
+    for i in range(n):
         y_p[i] = (po[i] - m_po) * w[i]
-    f0, voicing = f0_centred_row(xc, cs, scale, fs, lag_lo, lag_hi, nfft_ac, VOICING_THRESHOLD)
+    st[_AG_MAX], st[_AG_MIN], st[_AG_SUM], st[_SCALE] = ag_max, ag_min, ag_sum, scale
+    st[_UG_MAX], st[_UG_MIN], st[_DROP], st[_P2], st[_PCOL] = ug_max, ug_min, drop, p2, p_col
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _gated(f0, voicing, ag_pp):
+    """f0 and voicing strength after the checks on them (``ag_pp``: A_g peak-to-peak, m²)."""
     if f0 == 0.0 and voicing >= VOICING_THRESHOLD:
         voicing = 0.0                          # high correlation but no periodicity peak: a slow drift
     # noise-driven jitter of a non-oscillating glottis is not voice
-    gate = min(1.0, max(0.0, ((ag_max - ag_min) * 1e6 - AG_PP_GATE[0]) / (AG_PP_GATE[1] - AG_PP_GATE[0])))
+    gate = min(1.0, max(0.0, (ag_pp * 1e6 - AG_PP_GATE[0]) / (AG_PP_GATE[1] - AG_PP_GATE[0])))
     if gate < 1.0:
         voicing *= gate
         if voicing < VOICING_THRESHOLD:
             f0 = 0.0
+    return f0, voicing
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _window_result(buf, start, n, st, f0, voicing, spec_p, spec_u, x02_rest, distance, fs, nfft, out):
+    """A window's features into ``out`` from its time-domain statistics ``st``, f0, voicing
+    and spectra (``spec_u`` read only when ``f0 > 0``)."""
+    stop = start + n
+    ag_max, ag_min, ug_max, ug_min = st[_AG_MAX], st[_AG_MIN], st[_UG_MAX], st[_UG_MIN]
     # far-field pressure of a monopole: rho / (4 pi r) dU_lips/dt
-    rms = RHO / (4.0 * math.pi * distance) * fs * math.sqrt(p2 / (n - 1))
+    rms = RHO / (4.0 * math.pi * distance) * fs * math.sqrt(st[_P2] / (n - 1))
     df = fs / nfft
     h1h2 = 0.0
     if f0 > 0.0:
-        spec_u = np.fft.rfft(y_u, nfft)
         bw = max(0.3 * f0, 2.0 * df)
         h1, h2 = _peak(spec_u, f0, bw, df), _peak(spec_u, 2.0 * f0, bw, df)
         if h1 > 0.0 and h2 > 0.0:
             h1h2 = 20.0 * math.log10(h1 / h2)
-    spec_p = np.fft.rfft(y_p, nfft)
     k4 = int(round(4000.0 / df))
     lo_e = 0.0
     hi_e = 0.0
-    for k in range(1, spec_p.shape[0]):
-        e = spec_p[k].real * spec_p[k].real + spec_p[k].imag * spec_p[k].imag
-        if k < k4:
-            lo_e += e
-        else:
-            hi_e += e
+    k4c = min(max(k4, 1), spec_p.shape[0])             # bins 1..k4-1 below 4 kHz, the rest above
+    for k in range(1, k4c):
+        lo_e += spec_p[k].real * spec_p[k].real + spec_p[k].imag * spec_p[k].imag
+    for k in range(k4c, spec_p.shape[0]):
+        hi_e += spec_p[k].real * spec_p[k].real + spec_p[k].imag * spec_p[k].imag
     out[0] = ag_max * 1e6                                  # ag_max, mm²
     out[1] = ag_min * 1e6                                  # ag_min
-    out[2] = ag_sum / n * 1e6                              # ag_mean
-    out[3] = buf[L.OUT_APGO, stop - 1] * 1e6                  # a_pgo
+    out[2] = st[_AG_SUM] / n * 1e6                         # ag_mean
+    out[3] = buf[L.OUT_APGO, stop - 1] * 1e6               # a_pgo
     out[4] = ug_min * 1e6                                  # dc_flow, mL/s
     out[5] = (ug_max - ug_min) * 1e6                       # ac_flow
-    out[6] = max(0.0, drop * fs * 1e3)                     # mfdr, L/s²
+    out[6] = max(0.0, st[_DROP] * fs * 1e3)                # mfdr, L/s²
     out[7] = f0
     out[8] = voicing
     out[9] = 20.0 * math.log10(rms / P_REF) if rms > 0.0 else 0.0      # spl, dB
     out[10] = h1h2
     out[11] = 10.0 * math.log10(lo_e / hi_e) if lo_e > 0.0 and hi_e > 0.0 else 0.0   # lh_ratio, dB
-    out[12] = buf[L.OUT_STRAIN, stop - 1] * 100.0             # strain, %
-    out[13] = 100.0 * buf[L.OUT_X02, stop - 1] / x02_rest     # vp_distance, %
-    out[14] = max(0.0, p_col) * 1e-3                       # contact_pressure, kPa
+    out[12] = buf[L.OUT_STRAIN, stop - 1] * 100.0          # strain, %
+    out[13] = 100.0 * buf[L.OUT_X02, stop - 1] / x02_rest  # vp_distance, %
+    out[14] = max(0.0, st[_PCOL]) * 1e-3                   # contact_pressure, kPa
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _features_parallel(sigs, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out):
-    for b in prange(sigs.shape[0]):
-        window_features(sigs[b], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+def _features_parallel(sigs, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out, group):
+    B = sigs.shape[0]
+    for i in prange((B + group - 1) // group):
+        group_features(sigs, i * group, min(B, (i + 1) * group), 0, sigs.shape[2], x02_rest, distance, fs, w,
+                       nfft, lag_lo, lag_hi, nfft_ac, out)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def slide_and_features(bufs, start, width, new, cols, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac,
-                       out):
+                       out, group):
     """Slide the windows ``bufs[:, :, start:start + width]`` by this step's output ``new``
     (float64[B, N_OUT, n]) in the rows ``cols`` and compute their features into ``out``
-    (float64[B, n_features]); windows in parallel. Returns the new window start.
+    (float64[B, n_features]); groups of ``group`` windows (:func:`group_features`) in
+    parallel. Returns the new window start.
 
     ``bufs`` (float64[B, N_OUT, M], M >= width + n) holds each window with room after
     it: the new samples are appended behind the window, which then starts ``n`` later,
@@ -235,10 +317,13 @@ def slide_and_features(bufs, start, width, new, cols, x02_rest, distance, fs, w,
     just the new samples. Rows not in ``cols`` are not kept.
     """
     s = _slid_start(start, width, new.shape[2], bufs.shape[2])
-    for b in prange(bufs.shape[0]):
-        for j in cols:
-            _slide_row(bufs[b, j], start, s, width, new[b, j])
-        window_features_at(bufs[b], s, width, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+    B = bufs.shape[0]
+    for i in prange((B + group - 1) // group):
+        b0, b1 = i * group, min(B, (i + 1) * group)
+        for b in range(b0, b1):
+            for j in cols:
+                _slide_row(bufs[b, j], start, s, width, new[b, j])
+        group_features(bufs, b0, b1, s, width, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out)
     return s
 
 
@@ -308,8 +393,14 @@ def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float =
     if sigs.shape[0] == 1:
         window_features(sigs[0], *args, out[0])
     else:
-        _features_parallel(sigs, *args, out)
+        _features_parallel(sigs, *args, out, feature_group(sigs.shape[0], numba.get_num_threads()))
     return out
+
+
+def feature_group(num_windows: int, threads: int) -> int:
+    """Windows per :func:`group_features` call when ``num_windows`` are computed on
+    ``threads`` threads: up to :data:`FFT_GROUP`, at least one group per thread."""
+    return max(1, min(FFT_GROUP, -(-int(num_windows) // max(1, int(threads)))))
 
 
 def phonation_features(win: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS) -> dict:

@@ -43,7 +43,8 @@ from __future__ import annotations
 from ._common import FS_DEFAULT, LH_SPLIT_HZ, P_REF, RHO_AIR, SEGMENT_S, WINDOW_S
 from .aggregate import MEASURE_KEYS, measures
 from .asymmetry import ASYMMETRY_KEYS, asymmetry_indices, asymmetry_measures, phase_difference
-from .f0 import f0_autocov, f0_centred_row, f0_lag_range, f0_pitch_autocorr, f0_refined, f0_refined_row, fft_length
+from .f0 import (f0_autocov, f0_centred_row, f0_from_autocorrelation, f0_lag_range, f0_pitch_autocorr, f0_refined,
+                 f0_refined_row, f0_searchable, fft_length)
 from .flow import FLOW_KEYS, dc_flow, flow_measures
 from .spectra import harmonic_levels, lh_ratio
 from .spl import spl, spl_far
@@ -65,6 +66,8 @@ __all__ = [
     "f0_lag_range",
     "f0_refined_row",
     "f0_centred_row",
+    "f0_from_autocorrelation",
+    "f0_searchable",
     "ASYMMETRY_KEYS",
     "asymmetry_indices",
     "asymmetry_measures",

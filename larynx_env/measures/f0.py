@@ -16,7 +16,7 @@ from numba import njit
 from ._common import FS_DEFAULT, _autocorr_fft, _check_fs, _check_signal, _sig
 
 __all__ = ["f0_autocov", "f0_pitch_autocorr", "f0_refined", "fft_length", "f0_lag_range",
-           "f0_refined_row", "f0_centred_row"]
+           "f0_refined_row", "f0_centred_row", "f0_searchable", "f0_from_autocorrelation"]
 
 
 # ---------------------------------------------------------------------------
@@ -273,9 +273,12 @@ def f0_refined_row(x, fs, lag_lo, lag_hi, nfft, threshold):
     xc = np.empty(n)
     cs = np.empty(n + 1)                       # cs[k] = energy of xc[0 .. k-1]
     cs[0] = 0.0
+    acc = 0.0                                  # carried in a register (same additions, same order)
     for i in range(n):
-        xc[i] = x[i] - m
-        cs[i + 1] = cs[i] + xc[i] * xc[i]
+        d = x[i] - m
+        xc[i] = d
+        acc += d * d
+        cs[i + 1] = acc
     return f0_centred_row(xc, cs, scale, fs, lag_lo, lag_hi, nfft, threshold)
 
 
@@ -284,17 +287,32 @@ def f0_centred_row(xc, cs, scale, fs, lag_lo, lag_hi, nfft, threshold):
     """The rest of :func:`f0_refined_row` from the centred signal ``xc`` = x - mean(x),
     its running energy ``cs`` (``cs[k]`` = sum of ``xc[:k]**2``, ``cs[0]`` = 0) and
     ``scale`` = max |x| (for callers that compute these in loops of their own)."""
-    n = xc.shape[0]
-    if lag_hi - lag_lo < 2:
+    if not f0_searchable(cs, scale, lag_lo, lag_hi):
         return 0.0, 0.0
-    etot = cs[n]
-    if etot <= 0.0 or etot <= (1e-12 * scale) ** 2 * n:
-        return 0.0, 0.0                        # constant signal
     spec = np.fft.rfft(xc, nfft)
     pw = np.empty(spec.shape[0])
     for k in range(spec.shape[0]):
         pw[k] = spec[k].real * spec[k].real + spec[k].imag * spec[k].imag
     ac = np.fft.irfft(pw, nfft)               # linear autocorrelation at lags < nfft - n
+    return f0_from_autocorrelation(ac, cs, fs, lag_lo, lag_hi, threshold)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def f0_searchable(cs, scale, lag_lo, lag_hi):
+    """Whether :func:`f0_centred_row` searches the lags at all: False (f0 and strength 0)
+    when the lag range is too short or the signal constant (``cs``, ``scale`` as there)."""
+    n = cs.shape[0] - 1
+    etot = cs[n]
+    return lag_hi - lag_lo >= 2 and not (etot <= 0.0 or etot <= (1e-12 * scale) ** 2 * n)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def f0_from_autocorrelation(ac, cs, fs, lag_lo, lag_hi, threshold):
+    """f0 and strength from the linear autocorrelation ``ac`` (lags 0 .. ``lag_hi + 1`` at
+    least) of a centred signal with running energy ``cs`` (:func:`f0_centred_row` after
+    its transforms; the signal :func:`f0_searchable`)."""
+    n = cs.shape[0] - 1
+    etot = cs[n]
     nl = lag_hi - lag_lo + 3                   # lags lag_lo - 1 .. lag_hi + 1
     l0 = lag_lo - 1
     # r[j] = ac[lag] / sqrt(cs[n - lag] * (etot - cs[lag])) at lag = l0 + j, read through

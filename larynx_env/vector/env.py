@@ -371,7 +371,8 @@ class LarynxVectorEnv(VectorEnv):
                 if env.last_output is not view:
                     env.last_output = view               # valid until the next step
             start = F.slide_and_features(self._win_bufs, self._win_start, self._wins.shape[2], self._out,
-                                         self._feat_cols, *self._feat_args, self._feat_out)
+                                         self._feat_cols, *self._feat_args, self._feat_out,
+                                         F.feature_group(self.num_envs, self.threads))
             self._win_start = start
             self._wins = self._win_bufs[:, :, start:start + self._wins.shape[2]]
             self._win_bound = False                      # sub-envs' views rebound when they are used
