@@ -146,6 +146,14 @@ def test_groups_of_windows_give_each_window_its_own_features(group):
     assert np.array_equal(grouped, alone)
 
 
+def test_feature_group_sizes():
+    """Up to FFT_GROUP windows per group, and at least as many groups as threads."""
+    assert F.feature_group(64, 2) == F.FFT_GROUP == 8
+    assert F.feature_group(8, 2) == 4 and F.feature_group(3, 2) == 2
+    assert F.feature_group(1, 2) == 1 and F.feature_group(5, 1) == 5 and F.feature_group(100, 1) == 8
+    assert F.feature_group(4, 0) == 4                  # a thread count below 1 counts as 1
+
+
 def test_fft_rows_do_not_depend_on_the_rows_beside_them():
     """What group_features relies on: numba's 2-D real FFTs (rocket-fft) give each row the
     same bits whatever the number of rows and the row's place among them."""
