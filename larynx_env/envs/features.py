@@ -154,7 +154,7 @@ def group_features(bufs, b0, b1, start, n, x02_rest, distance, fs, w, nfft, lag_
     y = np.empty((2 * G, n))                    # rows 0..G-1: windowed P_o; G..: windowed U_g
     for g in range(G):
         _time_pass(bufs[b0 + g], start, n, w, st[g], xc[g], cs[g], y[g], y[G + g])
-    # f0 (S5: normalised autocorrelation): the searchable windows' rows moved to the front
+    # f0 (normalised autocorrelation, docs/environments.md): the searched windows' rows moved to the front
     row = np.full(G, -1, dtype=np.int64)
     m = 0
     for g in range(G):
