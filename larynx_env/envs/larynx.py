@@ -240,7 +240,10 @@ class LarynxEnv(gym.Env):
                              bilateral=self.bilateral, variability=self.cfg.variability)
         self._episode_out: list = []                    # the episode's outputs (clinical_info only)
         self.x02_rest = rest_x02(self.cfg.params)
-        self._feat_args = None                          # the window analysis's constants (set when first used)
+        # the window analysis's constants (F.analysis_args) and the row its features go into
+        self._feat_args = (F.analysis_args(self.window_n, self.x02_rest, self.cfg.spl_distance)
+                           if self.task.phonation else ())
+        self._feat_row = np.empty(len(F.PHONATION_NAMES))
 
         if self.task.controls_breathing and not (self.cfg.ps_min <= self.task.config.initial_lung_pressure
                                                  <= self.cfg.ps_max):
@@ -590,10 +593,7 @@ class LarynxEnv(gym.Env):
         """The features computed from the simulator (what a batched env computes in one call)."""
         if self.task.phonation:
             # F.phonation_features(self._win, ...) without its per-call set-up: the same function
-            # on the same view (the signals as rows), into a row kept for it
-            if self._feat_args is None:
-                self._feat_args = F.analysis_args(self.window_n, self.x02_rest, self.cfg.spl_distance)
-                self._feat_row = np.empty(len(F.PHONATION_NAMES))
+            # on the same view (the signals as rows), into the env's row
             F.window_features(self._win.T, *self._feat_args, self._feat_row)
             return dict(zip(F.PHONATION_NAMES, self._feat_row.tolist()))
         return F.posture_features(self.sim.state, self.x02_rest)

@@ -234,7 +234,7 @@ class LarynxVectorEnv(VectorEnv):
             self._out = np.zeros((B, n // 5, L.N_POSTURE_OUT))
         # the block kernel needs equal section counts (true whenever the envs share a vowel)
         self._blocks = bool(len(set(self._sub[:, L.TR_N])) == 1 and len(set(self._sup[:, L.TR_N])) == 1)
-        self._feat_args = F.analysis_args(e0.window_n, e0.x02_rest, e0.cfg.spl_distance) if self.phonation else ()
+        self._feat_args = e0._feat_args                 # the window analysis's constants (one set for all envs)
         self._feat_cols = np.array(F.WINDOW_COLUMNS, dtype=np.int64)
         self._feat_out = np.zeros((B, len(F.PHONATION_NAMES)))
         act_features = F.BILATERAL_ACTIVATION_FEATURES if self.bilateral else F.ACTIVATION_FEATURES
