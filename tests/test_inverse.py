@@ -200,6 +200,22 @@ def test_calibration_smoke(tiny, data):
     assert max(rho) > 0.45                      # measured 0.55; shuffled features: |rho| ~ 0.16
 
 
+def test_posterior_draws_are_infers_truncated_flow(tiny, data):
+    """``Posterior.sample_batched`` draws the flow restricted to the box with the same
+    rejection as ``infer`` (``sampling.sample_in_box``): same seed, same draws, all inside
+    the box, and no clipping for voices inside the training range."""
+    from larynx_env.inverse.sampling import sample_in_box
+    post, _ = tiny
+    x = data[1].x[:5]
+    d = post.sample_batched(x, "A", 300, seed=4)
+    ref, clipped = sample_in_box(post.net, post.condition(x, "A"), 300, seed=4)
+    np.testing.assert_array_equal(d, ref)
+    assert d.shape == (5, 300, 6) and post.last_clipped == clipped == 0
+    assert np.all((d >= LOW) & (d <= HIGH))
+    one, _ = sample_in_box(post.net, post.condition(x[:1], "A"), 300, seed=4)
+    np.testing.assert_array_equal(post.sample(x[0], "A", 300, seed=4), one[0])
+
+
 def test_cli_writes_table_json_and_figure(tmp_path, voice, tiny, capsys):
     from larynx_env.inverse.cli import main
     _, stem = tiny

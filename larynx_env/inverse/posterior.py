@@ -13,25 +13,22 @@ flow serves every vowel it was trained on.
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 
 import numpy as np
 import torch
-from sbi.inference import DirectPosterior
 from sbi.neural_nets import posterior_nn
 from sbi.utils import BoxUniform
 
 from ..vocal_tracts import canonical_vowel
-from .prior import HIGH, LOW, NAMES, in_box
+from .prior import HIGH, LOW, NAMES
+from .sampling import sample_in_box
 
 __all__ = ["Posterior", "box_prior", "DEFAULT_DIR", "default_posterior", "FORMAT"]
 
 #: where the shipped default posteriors live (package data)
 DEFAULT_DIR = Path(__file__).resolve().parent / "data"
 FORMAT = "larynx-env-inverse-posterior/1"
-#: rounds of drawing and rejecting outside the box before draws are clipped to it
-MAX_ROUNDS = 20
 
 
 def box_prior() -> BoxUniform:
@@ -64,7 +61,6 @@ class Posterior:
         self.vowels = tuple(meta["vowels"])
         self.calibrated = bool(meta["calibrated"])
         self.prior = box_prior()
-        self._posterior = DirectPosterior(self.net, self.prior)
 
     # ------------------------------------------------------------------ conditioning
     def vowel_code(self, vowel: str) -> str:
@@ -87,38 +83,15 @@ class Posterior:
         return torch.as_tensor(np.hstack([x, onehot]), dtype=torch.float32)
 
     # ------------------------------------------------------------------ sampling
-    def _draw(self, c: torch.Tensor, n: int) -> np.ndarray:
-        """``n`` draws ``(m, n, 6)`` per condition row, rejecting those outside the box.
+    def _draw(self, c: torch.Tensor, n: int, seed=None) -> np.ndarray:
+        """``n`` draws ``(m, n, 6)`` per condition row from the flow restricted to the box.
 
-        The flow is sampled without sbi's own rejection (which waits without limit when a
-        condition puts almost all of the flow's mass outside the box, "leakage") and the draws
-        outside the box are rejected here, in up to :data:`MAX_ROUNDS` rounds; a row still
-        short then is filled with draws clipped to the box (counted in ``last_clipped``).
+        :func:`larynx_env.inverse.sampling.sample_in_box` draws them (the same rejection
+        that :func:`larynx_env.inverse.infer` uses); a row whose condition puts almost all of
+        the flow's mass outside the box is filled with draws clipped to it, counted in
+        ``last_clipped``.
         """
-        m = c.shape[0]
-        out = np.empty((m, n, 6))
-        filled = np.zeros(m, dtype=int)
-        last, last_need = None, np.arange(m)
-        for _ in range(MAX_ROUNDS):
-            need = np.flatnonzero(filled < n)
-            if need.size == 0:
-                break
-            with torch.no_grad(), warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="Capping max_sampling_batch_size")
-                warnings.filterwarnings("ignore", message=".*reject_outside_prior")
-                sm = self._posterior.sample_batched((n,), x=c[need], show_progress_bars=False,
-                                                    reject_outside_prior=False)
-            last, last_need = np.transpose(sm.double().numpy(), (1, 0, 2)), need      # (k, n, 6)
-            for r, i in enumerate(need):
-                d = last[r][in_box(last[r])][:n - filled[i]]
-                out[i, filled[i]:filled[i] + len(d)] = d
-                filled[i] += len(d)
-        self.last_clipped = 0
-        for i in np.flatnonzero(filled < n):
-            k = n - filled[i]
-            src = last[int(np.flatnonzero(last_need == i)[0])]
-            out[i, filled[i]:] = np.clip(src[:k], LOW, HIGH)
-            self.last_clipped += k
+        out, self.last_clipped = sample_in_box(self.net, c, n, seed=seed)
         return out
 
     def sample(self, x, vowel: str, n: int = 1000, seed=None) -> np.ndarray:
@@ -127,11 +100,7 @@ class Posterior:
 
     def sample_batched(self, x, vowel, n: int = 1000, seed=None) -> np.ndarray:
         """``n`` draws for each row of ``x`` (m, n_features): an array ``(m, n, 6)``."""
-        c = self.condition(x, vowel)
-        with torch.random.fork_rng():
-            if seed is not None:
-                torch.manual_seed(int(seed))
-            return self._draw(c, int(n))
+        return self._draw(self.condition(x, vowel), int(n), seed)
 
     def log_prob(self, theta, x, vowel: str) -> np.ndarray:
         """log q(theta | x) of rows of ``theta`` (n, 6) given one feature vector (flow density,

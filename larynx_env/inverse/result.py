@@ -36,7 +36,7 @@ class InverseResult:
         draws; contact pressure, mean and DC flow from the predictive simulations)
     n_segments : analysis segments of the recording the draws pool
     clipped_fraction : fraction of the draws clipped to the prior box because the flow put
-        (almost) all its mass outside it for a segment (see ``Posterior._draw``); a large
+        (almost) all its mass outside it for a segment (see :func:`larynx_env.inverse.sampling.sample_in_box`); a large
         value means the voice lies outside what the posterior was trained on
     """
 
