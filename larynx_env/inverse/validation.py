@@ -77,7 +77,14 @@ def identifiability(post, test, sbc_result: dict) -> dict:
             "combinations": combos, "correlations": [{"pair": f"{a}-{b}", "r": r} for r, a, b in pairs[:5]]}
 
 
-def _record(theta, vowel="A", seed=0, duration=0.6, **kw):
+#: seconds of each validation recording (through ``simulate``), as in docs/inverse.md's
+#: quick start: a 0.6 s recording's analysis segments still hold the voicing onset, which
+#: raises f0_sd and level_sd above the steady training voices' and trips the predictive
+#: check (sets I-III of /i/ at 800-2000 Pa: 6 of 9 flagged at 0.6 s, 0 of 3 tried at 1 s)
+RECORDING_S = 1.0
+
+
+def _record(theta, vowel="A", seed=0, duration=RECORDING_S, **kw):
     return simulate(list(theta[:5]), ps=float(theta[5]), vowel=vowel, duration=duration, seed=seed, **kw)
 
 
@@ -91,7 +98,7 @@ def _score(res, truth, psd):
 
 def held_out_recovery(post, test, n: int = 60, seed: int = 0, n_check: int = 0) -> dict:
     """Recordings across the phonating region through the public path: ``larynx_env.simulate``
-    (0.6 s, typical variability, noise) of ``n`` held-out thetas, then :func:`infer`. Reports
+    (:data:`RECORDING_S`, typical variability, noise) of ``n`` held-out thetas, then :func:`infer`. Reports
     the median error of the posterior mean over the prior SD per parameter and the fraction
     of (recording, parameter) pairs whose 90 % interval holds the truth."""
     psd = _prior_sd(post)
@@ -112,7 +119,7 @@ def held_out_recovery(post, test, n: int = 60, seed: int = 0, n_check: int = 0) 
 
 
 def recovery(post, pressures=(500.0, 800.0, 1400.0, 2000.0), vowels=("A", "i"), seed: int = 0) -> list:
-    """The paper's activation sets I-III at several lung pressures (0.6 s, typical variability)."""
+    """The paper's activation sets I-III at several lung pressures (:data:`RECORDING_S`, typical variability)."""
     psd = _prior_sd(post)
     rows = []
     for name, act in ACTIVATION_SETS.items():
