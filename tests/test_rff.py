@@ -42,24 +42,19 @@ def test_area_rff_readduction_is_not_onset_cycle_1(f0, lead):
 #: every ACOUSTIC_SAMPLE-th case of the acoustic grid (the whole grid:
 #: ``python -m larynx_env.studies.rff_accuracy``); 7 is prime to the grid's axis lengths
 ACOUSTIC_SAMPLE = 7
-#: st: /ihi/ with 0 dB aspiration noise in the /h/ does not meet the goal at 160-185 Hz (the
-#: whole grid: 10 of its 150 such signals over 0.12 st, largest 0.162; docs/clinical.md)
-NOISY_I_TOL = 0.17
 
 
 def test_acoustic_rff_on_synthetic_vhv():
     """The radiated pressure of /ihi/ and /ɑhɑ/ (glottal flow pulses, lip radiation, formants)
     over a sample of the grid (f0 110-210 Hz, both vowels, abduction shapes, amplitude ramps,
     aspiration noise in the /h/ up to 0 dB re the vowel): every RFF value within 0.12 st of
-    the known periods (0.17 st for /ihi/ with 0 dB noise), and the consonant found at the
-    right cycles."""
+    the known periods, and the consonant found at the right cycles."""
     pytest.importorskip("parselmouth")
     seen = set()
     for kw in itertools.islice(acoustic_cases(), 0, None, ACOUSTIC_SAMPLE):
         r = case_error(kw, "acoustic")
         assert r["error"] is None, (kw, r["error"])
-        tol = NOISY_I_TOL if kw["vowel"] == "i" and kw["noise"] >= 1.0 else ACOUSTIC_TOL
-        assert r["err"] <= tol, (kw, r["offset_err"], r["onset_err"])
+        assert r["err"] <= ACOUSTIC_TOL, (kw, r["offset_err"], r["onset_err"])
         assert r["boundary"] < 0.3, kw                  # periods from the true closures
         seen.add((kw["f0"], kw["vowel"], kw["noise"]))
     assert len(seen) == len(ACOUSTIC_F0) * len(VOWEL_FORMANTS) * len(NOISE_DB)
@@ -76,6 +71,40 @@ def test_acoustic_rff_high_f0_and_noisy_h(vowel):
         for kw in itertools.islice(acoustic_cases(f0s=(f0,), vowels=(vowel,), noise_db=(noise_db,)), 0, None, 5):
             r = case_error(kw, "acoustic")
             assert r["err"] <= ACOUSTIC_TOL, (kw, r["error"], r["offset_err"], r["onset_err"])
+
+
+def test_acoustic_rff_noisy_ihi_all_cells():
+    """Every /ihi/ signal of the grid with 0 dB aspiration noise at 160 and 185 Hz (60): the
+    pitch track takes up to 59 ms of the noise after the vowel for voice, and the inverse
+    filter fitted over it left the first onset cycles up to 0.16 st off (10 of them over
+    0.12 st); refitted near the cycles found, every value is within 0.12 st."""
+    pytest.importorskip("parselmouth")
+    n = 0
+    for kw in acoustic_cases(f0s=(160.0, 185.0), vowels=("i",), noise_db=(0.0,)):
+        r = case_error(kw, "acoustic")
+        assert r["err"] <= ACOUSTIC_TOL, (kw, r["error"], r["offset_err"], r["onset_err"])
+        n += 1
+    assert n == 60
+
+
+def test_acoustic_rff_fit_leaves_out_noise_taken_for_voice():
+    """/ihi/ at 160 Hz, 0 dB aspiration noise: Praat's voicing runs 9.5 periods into the
+    noise after the last offset pulse; the inverse filter is refitted up to two periods after
+    the last cycle found, and the marks keep one phase to the closures (within 0.007 period,
+    about 0.12 st on a cycle; the fit over the noise let them drift by 0.011-0.012)."""
+    pytest.importorskip("parselmouth")
+    from larynx_env.clinical.acoustic_rff import acoustic_cycle_marks
+    f0 = 160.0
+    s = synthetic_vhv(f0=f0, offset_st=OFFSET, onset_st=ONSET, vowel="i", shape="critically_damped",
+                      readduction_lead=-0.3 / f0, height=2.0, rise=0.035, fall=0.035, consonant=0.13, noise=1.0,
+                      seed=0)
+    m = acoustic_cycle_marks(s.po, s.fs)
+    assert (m["unvoiced"][0] - s.offset_closures[-1]) * f0 > 5        # the pitch track's voicing runs on
+    assert (m["fit"][0] - s.offset_closures[-1]) * f0 <= 2.0
+    assert (s.onset_closures[0] - m["fit"][1]) * f0 <= 2.0
+    for marks, truth in ((m["before"][-11:], s.offset_closures), (m["after"][:11], s.onset_closures)):
+        phase = (marks - truth) * f0                                    # periods
+        assert np.ptp(phase) < 0.007, phase
 
 
 def test_acoustic_rff_errors():

@@ -37,6 +37,7 @@ ACOUSTIC_RFF_SETTINGS = {
     "align_lowpass_hz": 5000.0,   # low-pass of the excitation the marks are aligned on
     "align_periods": 0.1,         # marks aligned to the typical cycle within this many periods
     "min_voiced_run": 12,         # periods; shorter voiced runs inside the consonant are unvoiced
+    "fit_margin_periods": 2.0,    # the refitted predictor: voiced frames up to this far from the cycles found
 }
 
 
@@ -229,8 +230,8 @@ def acoustic_cycle_marks(x, fs: float, fmin: float = 75.0, fmax: float = 500.0) 
     See :func:`acoustic_rff`. Returns ``before`` / ``after`` (marks, s, increasing; the
     cycles of the first vowel up to the consonant and of the second from it), the
     consonant's unvoiced interval of Praat's pitch track (``unvoiced``: start, end, s) and
-    the vowels' median f0 next to it (``f0_before``, ``f0_after``, Hz)."""
-    from scipy.signal import butter, sosfiltfilt
+    the vowels' median f0 next to it (``f0_before``, ``f0_after``, Hz), and the end of the
+    first vowel and the start of the second as the inverse filter was fitted (``fit``: s)."""
     fs = _check_fs(fs)
     x = _check_signal(x, "x", min_len=int(0.1 * fs))
     fmin = _check_fs(fmin, "fmin")
@@ -253,41 +254,74 @@ def acoustic_cycle_marks(x, fs: float, fmin: float = 75.0, fmax: float = 500.0) 
                          f"track ({int(np.sum(f0 > 0))} of {f0.size} frames voiced)")
     i0, i1 = cons
     t_off, t_on = float(times[i0 - 1]), float(times[i1 + 1])     # last / first voiced frame
-    e = _lpc_residual(x, fs, [(0, int(t_off * fs)), (int(t_on * fs), x.size)])
-    y, ya = (sosfiltfilt(butter(4, [S["highpass_hz"], min(lp, 0.45 * fs)], btype="band", fs=fs, output="sos"), e)
-             for lp in (S["lowpass_hz"], S["align_lowpass_hz"]))
     mid = 0.5 * (t_off + t_on) * fs
     out = {"unvoiced": (float(times[i0]), float(times[i1]))}
+    sides = {}
     for side, direction in (("before", 1), ("after", -1)):
         vf = (f0 > 0) & ((times <= t_off) if direction == 1 else (times >= t_on))
         near = vf & (np.abs(times - (t_off if direction == 1 else t_on)) <= 0.15)
-        fv = float(np.median(f0[near]))
-        T0 = fs / fv
-        edge = (t_off if direction == 1 else t_on) * fs
+        out["f0_" + side] = float(np.median(f0[near]))
         # the voiced stretch on this side (contiguous voiced frames up to the consonant)
         j = i0 - 1 if direction == 1 else i1 + 1
         while 0 <= j - direction < f0.size and f0[j - direction] > 0:
             j -= direction
-        far = float(times[j]) * fs
-        for k in range(1, 4):
-            # the walk starts k x anchor_cycles periods from the consonant (farther when it found
-            # too few cycles: a voicing boundary placed late by the pitch track)
-            a = edge - direction * k * S["anchor_cycles"] * T0
-            a = max(a, far + 0.5 * T0) if direction == 1 else min(a, far - 1.5 * T0)
-            lo = int(round(a)) if direction == 1 else int(round(a - T0))
-            seg = y[max(lo, 0):max(lo, 0) + int(round(T0))]
-            if seg.size < 2:
-                raise ValueError(f"acoustic rff: the vowel {side} the consonant is too short")
-            m0 = float(max(lo, 0) + int(np.argmin(seg)))       # the main (closing) excitation
-            ref = float(np.sqrt(np.mean(y[int(min(m0, edge)):int(max(m0, edge))] ** 2))) if abs(edge - m0) > T0 \
-                else float(np.sqrt(np.mean(seg ** 2)))
-            walk = np.asarray(_walk(y, m0, T0, direction, mid, ref))      # from the vowel to the consonant
-            if walk.size > RFF_CYCLES or (a - far) * direction <= 0.5 * T0 + 1:
-                break
-        marks = np.sort(_align(ya, walk, T0, S["steady_cycles"], ALIGN_WINDOW[side]))
+        sides[side] = dict(direction=direction, T0=fs / out["f0_" + side], far=float(times[j]) * fs,
+                           edge=(t_off if direction == 1 else t_on) * fs)
+    # pass 1: the inverse filter fitted on the voiced frames of the pitch track; pass 2: refitted
+    # on those of them within fit_margin_periods of the cycles the walk found (the pitch track
+    # can take the consonant's aspiration noise for voice, and noise in the fit moves the marks)
+    end, start = int(t_off * fs), int(t_on * fs)
+    y, ya = _excitation(x, fs, [(0, end), (start, x.size)])
+    walks = {side: _side_walk(y, side, mid, **kw) for side, kw in sides.items()}
+    margin = S["fit_margin_periods"]
+    if walks["before"].size > RFF_CYCLES:
+        end = min(end, int(math.ceil(walks["before"][-1] + margin * sides["before"]["T0"])))
+    if walks["after"].size > RFF_CYCLES:
+        start = max(start, int(math.floor(walks["after"][-1] - margin * sides["after"]["T0"])))
+    if (end, start) != (int(t_off * fs), int(t_on * fs)):
+        y, ya = _excitation(x, fs, [(0, end), (start, x.size)])
+        walks = {side: _side_walk(y, side, mid, **kw) for side, kw in sides.items()}
+    out["fit"] = (end / fs, start / fs)
+    for side, kw in sides.items():
+        marks = np.sort(_align(ya, walks[side], kw["T0"], S["steady_cycles"], ALIGN_WINDOW[side]))
         out[side] = marks / fs
-        out["f0_" + side] = fv
     return out
+
+
+def _excitation(x: np.ndarray, fs: float, segments) -> tuple:
+    """The excitation of ``x`` (:func:`_lpc_residual` fitted on ``segments``) band-passed to
+    ``highpass_hz``-``lowpass_hz`` (for the walk) and ``highpass_hz``-``align_lowpass_hz``
+    (for the alignment): zero-phase Butterworth filters of order 4."""
+    from scipy.signal import butter, sosfiltfilt
+    S = ACOUSTIC_RFF_SETTINGS
+    e = _lpc_residual(x, fs, segments)
+    return tuple(sosfiltfilt(butter(4, [S["highpass_hz"], min(lp, 0.45 * fs)], btype="band", fs=fs, output="sos"), e)
+                 for lp in (S["lowpass_hz"], S["align_lowpass_hz"]))
+
+
+def _side_walk(y: np.ndarray, side: str, mid: float, direction: int, T0: float, far: float,
+               edge: float) -> np.ndarray:
+    """The walk (:func:`_walk`) of one vowel towards the consonant (``direction`` 1 before it,
+    -1 after it), started ``anchor_cycles`` periods (``T0``, samples) from the pitch track's
+    voicing boundary ``edge`` (samples), 2 or 3 times that when it finds too few cycles, at
+    least half a period inside the voiced stretch that ends at ``far``; unsorted marks."""
+    S = ACOUSTIC_RFF_SETTINGS
+    for k in range(1, 4):
+        # the walk starts k x anchor_cycles periods from the consonant (farther when it found
+        # too few cycles: a voicing boundary placed late by the pitch track)
+        a = edge - direction * k * S["anchor_cycles"] * T0
+        a = max(a, far + 0.5 * T0) if direction == 1 else min(a, far - 1.5 * T0)
+        lo = int(round(a)) if direction == 1 else int(round(a - T0))
+        seg = y[max(lo, 0):max(lo, 0) + int(round(T0))]
+        if seg.size < 2:
+            raise ValueError(f"acoustic rff: the vowel {side} the consonant is too short")
+        m0 = float(max(lo, 0) + int(np.argmin(seg)))       # the main (closing) excitation
+        ref = float(np.sqrt(np.mean(y[int(min(m0, edge)):int(max(m0, edge))] ** 2))) if abs(edge - m0) > T0 \
+            else float(np.sqrt(np.mean(seg ** 2)))
+        walk = np.asarray(_walk(y, m0, T0, direction, mid, ref))      # from the vowel to the consonant
+        if walk.size > RFF_CYCLES or (a - far) * direction <= 0.5 * T0 + 1:
+            break
+    return walk
 
 
 def acoustic_rff(x, fs: float, fmin: float = 75.0, fmax: float = 500.0) -> dict:
@@ -311,6 +345,16 @@ def acoustic_rff(x, fs: float, fmin: float = 75.0, fmax: float = 500.0) -> dict:
        noise out of the predictor; the lag window (bandwidth expansion) makes it follow
        the spectral envelope rather than the harmonics, which at a high f0 (F1 of /ɑ/
        between the 3rd and 4th harmonic at 210 Hz) left formant ringing in the excitation.
+       Once the walk (step 3) has found the cycles (at least 11 marks on a side), the
+       predictor is refitted on the voiced frames within two periods of them (up to two
+       periods after the last offset mark, from two before the first onset mark; the
+       fit keeps the vocal tract's free response to the last offset pulse) and the walk
+       is redone: the pitch track can take the consonant's aspiration noise for voice (up to
+       59 ms of 0 dB noise through the narrow F1 of /i/), and with that noise in the fit
+       (a source of flat spectrum, unlike the voice's) the marks of the first onset
+       cycles moved by up to 0.01 period against the others (up to 0.16 st on ON1 of
+       /ihi/ at 160 Hz). With one period instead of two the fit loses part of that free
+       response and /ɑhɑ/ at 210 Hz came out up to 0.024 st worse.
     3. In each vowel the walk starts 16 periods from the consonant (at least half a period
        inside the voiced stretch; 32 or 48 when it finds fewer than 11 cycles, as when the
        pitch track lets the vowel run into the consonant's noise), at the excitation's
@@ -342,7 +386,8 @@ def acoustic_rff(x, fs: float, fmin: float = 75.0, fmax: float = 500.0) -> dict:
     shape similarity of successive cycles) change, with thresholds and shifts trained on
     speakers' recordings per pitch-strength category; RFF comes from the peak or the trough
     marks, whichever lies nearer the consonant, and samples failing checks are rejected.
-    Here: Praat's f0 and voicing, the LPC residual instead of the waveform, cross-correlation
+    Here: Praat's f0 and voicing, the LPC residual (its predictor refitted on the vowels
+    next to the cycles found) instead of the waveform, cross-correlation
     of successive cycles for the walk (the period between two cycles is measured by their
     best alignment) and alignment to the vowel's typical cycle for the marks (one mark per
     cycle at the same phase, instead of peak or trough picking), fixed thresholds not trained on speech (the model has no technician-labelled
