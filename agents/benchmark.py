@@ -44,7 +44,12 @@ from pathlib import Path
 import numpy as np
 
 from larynx_env.configs import CONFIG_DIR as SHIPPED_CONFIGS
+from larynx_env.envs import TASKS
+from larynx_env.envs.config import gym_make_kwargs
+from larynx_env.progress import Progress
+from larynx_env.registration import env_id as latest_id, task_of
 from larynx_env.runlock import RunLock
+from larynx_env.workers import worker_pool
 
 from .evaluation import HYPERFUNCTION_KEYS, TASK_ERROR_KEYS, evaluate
 from .pretrained import PRETRAINED_DIR, export_pretrained
@@ -76,7 +81,6 @@ def _log(message: str) -> None:
 # ----------------------------------------------------------------------------- names and configs
 def task_names() -> list[str]:
     """Every registered task name, in registration order."""
-    from larynx_env.envs import TASKS
     return list(TASKS)
 
 
@@ -87,7 +91,6 @@ def snake(task: str) -> str:
 
 def parse_task(name: str) -> str:
     """A task name from ``PitchTarget``, ``PitchTarget-v0``, ``Larynx/PitchTarget-v0`` or ``pitch_target``."""
-    from larynx_env.registration import task_of
     tasks = task_names()
     key = task_of(name)
     for t in tasks:
@@ -98,8 +101,7 @@ def parse_task(name: str) -> str:
 
 def env_id(task: str) -> str:
     """The id the benchmark trains and evaluates: the task's latest version."""
-    from larynx_env.registration import env_id as latest
-    return latest(task)
+    return latest_id(task)
 
 
 def task_id(task: str) -> str:
@@ -182,8 +184,6 @@ def reference_agents(env) -> list[str]:
 
 def make_task_env(task: str, cfg: dict | None = None):
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
-    from larynx_env.envs.config import gym_make_kwargs
     cfg = cfg or {}
     return gym.make(env_id(task), task_options=cfg.get("task") or None,
                     **gym_make_kwargs(env_id(task), cfg.get("env") or {}))
@@ -285,9 +285,6 @@ def run_one(task: str, algo: str, seed: int, out, budget_scale: float = 1.0, epi
     ``task``, ``algo``, ``seed``, ``timesteps``, ``train_seconds``, ``heldout`` (the summary
     over the held-out episodes) and ``curve`` (the learning-curve points).
     """
-    from larynx_env.progress import Progress
-
-
     d = run_dir(out, task, algo, seed)
     done = d / "result.json"
     if done.is_file():
@@ -392,7 +389,6 @@ def _run_pool(specs: list[dict], jobs: int, on_result, progress):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    from larynx_env.workers import worker_pool
     saved = {k: os.environ.get(k) for k in (*_WORKER_ENV, "PYTHONPATH")}
     os.environ["PYTHONPATH"] = _worker_pythonpath()
     os.environ.update(_WORKER_ENV)
@@ -473,7 +469,6 @@ def run_benchmark(tasks=None, algos=None, seeds: int = 3, budget_scale: float = 
 
 def _run_benchmark(runs, out, budget_scale, episodes, curve_episodes, ray, docs, progress, log, train, export,
                    merge_docs, jobs) -> dict:
-    from larynx_env.progress import Progress
     todo = [r for r in runs if not (run_dir(out, r["task"], r["algo"], r["seed"]) / "result.json").is_file()]
     total_steps = sum(r["steps"] for r in runs)
     log(f"benchmark: {len(runs)} run(s) ({len(runs) - len(todo)} finished before, {len(todo)} to run), "
@@ -661,7 +656,6 @@ def merge_benchmarks(old: dict | None, new: dict) -> dict:
         If the two were evaluated differently (held-out episodes or seeds, curve seed,
         budget scale): their tables would not be comparable on one page.
     """
-    from larynx_env.registration import task_of
     if not old or not old.get("tasks"):
         return new
     om, nm = old["meta"], new["meta"]

@@ -16,6 +16,8 @@ import subprocess
 import sys
 import time
 
+from .vec import make_vec
+
 #: vector envs compared: SB3's ``DummyVecEnv`` (sequential, as ``gymnasium.vector.SyncVectorEnv``)
 #: and the batched ``LarynxVectorEnv`` through ``larynx_env.vector.sb3.LarynxVecEnv``
 VECS = ("dummy", "native")
@@ -50,7 +52,6 @@ def ppo_rate(env_id: str, vec: str, n_envs: int = 8, steps: int = 4096, seed: in
     """
     import torch
     from stable_baselines3 import PPO
-    from .vec import make_vec
     if torch_threads is not None:
         torch.set_num_threads(int(torch_threads))
     torch_before = torch.get_num_threads()

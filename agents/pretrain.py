@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from larynx_env.envs.config import gym_make_kwargs
+
 from .registry import make_agent
 from .vec import make_env_fn
 
@@ -70,8 +72,6 @@ def resolve_pretrain(spec, algo: str) -> dict | None:
 def _reference(cfg: dict, name: str):
     """The reference agent ``name``, built on an absolute-mode twin of the config's env."""
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
-    from larynx_env.envs.config import gym_make_kwargs
     env_cfg = {k: v for k, v in cfg["env"].items() if k not in ("action_mode", "max_delta", "normalize_action")}
     twin = gym.make(cfg["env_id"], task_options=cfg["task"] or None, **gym_make_kwargs(cfg["env_id"], env_cfg))
     return make_agent(name, twin), twin

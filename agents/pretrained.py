@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from larynx_env.contracts import env_contract
+from larynx_env.envs.config import gym_make_kwargs
 
 from . import manifest as M
 from .base import Agent
@@ -200,10 +201,8 @@ def make_pretrained_env(name, render_mode=None):
     options that shape only the observation (``agents.benchmark.OBSERVATION_TASK_OPTIONS``).
     """
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
     meta = read_meta(pretrained_path(name))
     ec = evaluation_config(meta.get("config", {}))
-    from larynx_env.envs.config import gym_make_kwargs
     return gym.make(meta["env_id"], render_mode=render_mode, task_options=ec.get("task"),
                     **gym_make_kwargs(meta["env_id"], ec["env"]))
 

@@ -18,6 +18,7 @@ from functools import lru_cache
 import numpy as np
 
 from larynx_env.envs.wrappers import SymmetricActions
+from larynx_env.posture import posture
 
 from .base import Agent
 from .scripted import FeedbackAgent, _absolute_mode
@@ -26,7 +27,6 @@ from .scripted import FeedbackAgent, _absolute_mode
 @lru_cache(maxsize=8)
 def _posture_table(params, n: int, seed: int, duration: float):
     """Steady (strain %, VP distance %) of ``n`` activation vectors (uniform in [0, 1]^5, seeded); cached."""
-    from larynx_env.posture import posture
     a = np.random.default_rng(seed).uniform(0.0, 1.0, (n, 5))
     y = np.array([_strain_vp(posture(x, duration=duration, params=params)) for x in a])
     return a, y
@@ -96,7 +96,6 @@ class PostureInverseAgent(Agent):
         return _task_reference_check(env, cls.name, "Posture", "it inverts the posture map")
 
     def _g(self, a) -> np.ndarray:
-        from larynx_env.posture import posture
         return _strain_vp(posture(np.clip(a, 0.0, 1.0), duration=self.horizon, params=self.params))
 
     def _jacobian(self, a, y, h: float = 1e-3) -> np.ndarray:

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from larynx_env.envs.config import gym_make_kwargs
+
 _STEPS = re.compile(r"^model_(\d+)_steps$")
 
 
@@ -192,8 +194,6 @@ def find_resumable(path, cfg: dict, log=print) -> ResumePoint:
 def _spaces(cfg: dict):
     """Observation and (rescaled) action spaces of the config's env."""
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
-    from larynx_env.envs.config import gym_make_kwargs
     env = gym.make(cfg["env_id"], task_options=cfg["task"] or None, **gym_make_kwargs(cfg["env_id"], cfg["env"]))
     try:
         return env.observation_space, env.action_space

@@ -6,9 +6,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from .base import Agent
-
+from larynx_env.measures import f0_refined, spl_far
 from larynx_env.presets import ACTIVATION_SETS  # the paper's Table 2 sets
+from larynx_env.simulate import simulate
+
+from .base import Agent
 
 
 def _absolute_mode(env) -> bool:
@@ -78,8 +80,6 @@ def _steady_map(vowel: str, params, adduction: float, u_grid: tuple, ta_base: fl
     Noise-free 1.0 s simulations (the posture settles in about 1 s), measured over the last
     100 ms. Cached per process.
     """
-    from larynx_env.measures import f0_refined, spl_far
-    from larynx_env.simulate import simulate
     f0 = np.zeros((len(u_grid), len(ps_grid)))
     spl = np.zeros_like(f0)
     for i, u in enumerate(u_grid):

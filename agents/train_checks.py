@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from larynx_env.presets import ACTIVATION_SETS
+
 from .registry import agent_classes, make_agent
 
 #: largest training seed: the training envs are seeded seed + rank, the evaluation env
@@ -119,8 +121,6 @@ def check_algorithm(algo_cls, train: dict) -> None:
 
 def check_baseline_names(baselines) -> None:
     """Every evaluation baseline names a non-learned agent (``constant:<set>`` a known set)."""
-    from larynx_env.presets import ACTIVATION_SETS
-
     if isinstance(baselines, str) or not isinstance(baselines, (list, tuple)):
         raise ConfigError(f"train.baselines: expected a list of agent names, got {baselines!r}")
     classes = agent_classes()

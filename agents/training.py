@@ -72,11 +72,14 @@ from pathlib import Path
 
 import numpy as np
 
+import larynx_env
 from larynx_env.configs import CONFIG_DIR
+from larynx_env.envs.config import gym_make_kwargs, load_yaml
+from larynx_env.progress import Progress
 from larynx_env.runlock import LockError, RunLock  # noqa: F401  (LockError re-exported)
 
 from .evaluation import evaluate
-from .pretrain import resolve_pretrain
+from .pretrain import pretrain, resolve_pretrain
 from .registry import make_agent
 from .resume import ResumeError, find_resumable, seed_eval_history  # noqa: F401  (ResumeError re-exported)
 from .sb3 import load_policy
@@ -159,7 +162,6 @@ def resolve_config(source=DEFAULT_CONFIG, **overrides) -> dict:
     if isinstance(source, dict):
         cfg = dict(source)
     else:
-        from larynx_env.envs.config import load_yaml
         cfg = load_yaml(source)
     bad = [k for k in cfg if k not in ("env_id", "env", "task", "train")]
     if bad:
@@ -195,7 +197,6 @@ def versions() -> dict:
     import numpy
     import stable_baselines3
     import torch
-    import larynx_env
     return {"python": platform.python_version(), "larynx_env": larynx_env.__version__, "numpy": numpy.__version__,
             "numba": numba.__version__, "gymnasium": gymnasium.__version__,
             "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__,
@@ -209,8 +210,6 @@ def evaluate_run(cfg: dict, run_dir, episodes: int, baselines=(), seed: int = 10
     :func:`agents.evaluation.evaluate`). Loads the run directory's pickles (trusted runs only).
     """
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
-    from larynx_env.envs.config import gym_make_kwargs
     env = gym.make(cfg["env_id"], task_options=cfg["task"] or None, **gym_make_kwargs(cfg["env_id"], cfg["env"]))
     agents = [("trained", lambda: load_policy(run_dir, env=env))]
     for name in baselines:
@@ -231,8 +230,6 @@ def check_evaluation(cfg: dict) -> None:
     after the whole training.
     """
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401
-    from larynx_env.envs.config import gym_make_kwargs
     try:
         env = gym.make(cfg["env_id"], task_options=cfg["task"] or None, **gym_make_kwargs(cfg["env_id"], cfg["env"]))
     except gym.error.Error as exc:
@@ -443,7 +440,6 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
-    from larynx_env.progress import Progress
 
     tr = cfg["train"]
     out = Path(out_dir)
@@ -503,7 +499,6 @@ def train(cfg: dict, out_dir, resume=None, progress="auto", log=print, callbacks
             log(f"resumed from {start.model} at {model.num_timesteps} steps"
                 + (f" (normalisation statistics {start.stats.name})" if start.stats is not None else ""))
         elif tr.get("pretrain"):
-            from .pretrain import pretrain
             pretrained = pretrain(model, venv, cfg, tr["pretrain"], log=log)
         if isinstance(venv, VecNormalize):
             eval_env = VecNormalize(eval_env, norm_obs=venv.norm_obs, norm_reward=False, training=False)

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from larynx_env.envs.config import gym_make_kwargs
+
 __all__ = ["VEC_MODES", "make_env_fn", "make_vec"]
 
 #: how the envs of a run are stepped: SB3's DummyVecEnv or SubprocVecEnv, or the natively
@@ -20,8 +22,6 @@ def make_env_fn(env_id: str, env_cfg: dict, task_cfg: dict, seed: int, rank: int
         import gymnasium as gym
         from gymnasium.wrappers import RescaleAction
         from stable_baselines3.common.monitor import Monitor
-        import larynx_env.envs  # noqa: F401  (registers the ids)
-        from larynx_env.envs.config import gym_make_kwargs
         env = gym.make(env_id, task_options=task_cfg or None, **gym_make_kwargs(env_id, env_cfg))
         n = env.action_space.shape[0]
         env = RescaleAction(env, np.full(n, -1.0, np.float32), np.full(n, 1.0, np.float32))
@@ -40,7 +40,7 @@ def make_vec(cfg: dict, n_envs: int, seed: int, vec: str, monitor: bool = True):
         raise ValueError(f"vec: expected one of {VEC_MODES}, got {vec!r}")
     if vec == "native":
         from stable_baselines3.common.vec_env import VecMonitor
-        from larynx_env.vector.sb3 import LarynxVecEnv
+        from larynx_env.vector.sb3 import LarynxVecEnv  # optional: stable_baselines3
         return VecMonitor(LarynxVecEnv(cfg["env_id"], n_envs, seed=seed, rescale_actions=True,
                                        task_options=cfg["task"] or None, **cfg["env"]))
     fns = [make_env_fn(cfg["env_id"], cfg["env"], cfg["task"], seed, i, monitor) for i in range(n_envs)]

@@ -25,7 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
+import larynx_env
+from .constants import FS
 from .presets import ACTIVATION_SETS
+from .progress import Progress
+from .simulate import STREAM_CHUNK, format_bytes, result_bytes, simulation_duration
+from .validation import check_seed
+from .vocal_tracts import canonical_vowel
 
 __all__ = ["main", "TABLE2_SETS", "parse_activation", "MEASURE_UNITS", "format_measures", "output_problem",
            "plot_result", "plot_spectrogram"]
@@ -224,8 +230,6 @@ def main(argv=None) -> int:
         msg = _option_message(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc)
         parser.exit(2, f"larynx-sim: error: {msg}\n")       # one line, exit status 2 (SystemExit)
     except MemoryError:
-        from larynx_env.constants import FS
-        from larynx_env.simulate import format_bytes, result_bytes
         need = format_bytes(result_bytes(round(args.duration * FS)))
         print(f"larynx-sim: error: not enough memory for a {args.duration:g} s run (its result needs {need}); "
               "try a shorter --duration", file=sys.stderr)
@@ -240,13 +244,6 @@ def _run(parser, args) -> int:
         problem = None if path is None else output_problem(path, image=opt == "plot")
         if problem:
             parser.error(f"--{opt}: {problem}")
-
-    import larynx_env
-    from larynx_env.constants import FS
-    from larynx_env.progress import Progress
-    from larynx_env.simulate import STREAM_CHUNK, simulation_duration
-    from larynx_env.validation import check_seed
-    from larynx_env.vocal_tracts import canonical_vowel
 
     vowel = canonical_vowel(args.vowel)
     simulation_duration(args.duration)          # the bounds, before any progress display

@@ -28,6 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import SimulationError, simulate, voice_measures
+from .posture import rest_x02
+from .vocal_tracts import canonical_vowel
+from .workers import worker_pool
+
 MUSCLE_OPTS = ("lca", "ia", "pca", "ct", "ta")
 PARAM_COLS = ("case_id", "lca", "ia", "pca", "ct", "ta", "ps", "vowel", "duration", "noise", "seed", "params")
 MEASURE_COLS = ("f0", "periodic", "f0_flow", "oq", "clq", "sq", "ac_flow", "dc_flow", "mfdr", "h1h2", "hrf", "naq",
@@ -74,7 +79,6 @@ def parse_spec(text: str, option: str, lo: float, hi: float) -> list[float]:
 
 def parse_vowels(text: str) -> list[str]:
     """Canonical vowel codes of a comma list; ValueError naming ``--vowels``."""
-    from .vocal_tracts import canonical_vowel
     out = []
     for v in str(text).split(","):
         if not v.strip():
@@ -113,8 +117,6 @@ def build_cases(grid: dict, vowels, duration, noise, seed, params) -> list[dict]
 # ----------------------------------------------------------------------------- one case
 def run_case(case: dict) -> dict:
     """Simulate one case and return its CSV row (runs in a worker process or a Ray task)."""
-    from . import SimulationError, simulate, voice_measures
-    from .posture import rest_x02
     t0 = time.perf_counter()
     row = {k: case.get(k, "") for k in PARAM_COLS}
     a = [case[m] for m in MUSCLE_OPTS]
@@ -296,8 +298,6 @@ def run_local(todo, workers: int, on_row, progress=None):
                 progress.update(1)
         return
     from concurrent.futures import as_completed
-    from . import simulate
-    from .workers import worker_pool
     # compile/load the kernels once in the parent: forked workers inherit them
     simulate([0.5, 0.5, 0.0, 0.1, 0.25], ps=800.0, duration=0.005, noise=False)
     with worker_pool(min(workers, len(todo))) as ex:

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..simulate import simulate
 from .acoustic import ACOUSTIC_KEYS, PRAAT_SETTINGS, acoustic
 from .cycles import CLOSURE_LEVEL, RFF_CYCLES, doses, glottal_closures, glottal_cycles, rff
 
@@ -64,7 +65,6 @@ def sustained_vowel(activation, ps: float = 800.0, vowel: str = "a", duration: f
 
     Returns the :data:`CLINICAL_SCALARS` (the doses over the whole run).
     """
-    from ..simulate import simulate
     if not 0.0 < segment <= duration - 0.1:
         raise ValueError(f"segment must be in (0, duration - 0.1] s (onset transient), got {segment!r}")
     r = simulate(activation, ps=ps, vowel=vowel, duration=duration, seed=seed, variability=variability)

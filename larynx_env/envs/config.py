@@ -8,8 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from ..constants import FS
-from ..registration import ENV_IDS
+from ..presets import LESIONS
+from ..registration import ENV_IDS, task_of
+from ..variability import variability_levels
 from ..vocal_tracts import canonical_vowel
+from .tasks import TASKS, make_task
 
 ACTION_MODES = ("absolute", "delta")
 _NUMBER_FIELDS = ("control_period", "episode_length", "window", "max_delta", "warmup", "ps_min", "ps_max",
@@ -126,9 +129,7 @@ class EnvConfig:
              f"Pa in ({self.ps_min}, 10000]")
         need(isinstance(self.spl_distance, (int, float)) and self.spl_distance > 0, "spl_distance", "metres > 0")
         need(isinstance(self.bilateral, bool), "bilateral", "true or false")
-        from ..presets import LESIONS
         need(self.lesion is None or self.lesion in LESIONS, "lesion", f"null or one of {sorted(LESIONS)}")
-        from ..variability import variability_levels
         variability_levels(self.variability)           # raises ValueError naming the bad level
         if hasattr(self.variability, "to_dict"):
             self.variability = self.variability.to_dict()
@@ -173,8 +174,6 @@ def gym_make_kwargs(env_id: str, env: dict) -> dict:
     kwargs = dict(env)
     length = kwargs.pop("episode_length", None)
     if length is not None:
-        from .tasks import TASKS
-        from ..registration import task_of
         cfg = EnvConfig.from_dict(env)
         task = TASKS.get(task_of(env_id))
         n_sub = control_samples(cfg.control_period, task.phonation if task is not None else True)
@@ -251,7 +250,6 @@ def env_args_from_config(config) -> tuple[str, dict]:
     task = data.get("task") or {}
     if not isinstance(task, dict):
         raise ValueError(f"task: expected a mapping of task options, got {task!r}")
-    from .tasks import make_task
     name = env_id.split("/", 1)[1].rsplit("-v", 1)[0]
     try:
         make_task(name, **task)

@@ -131,14 +131,18 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import layout as L
+from ..clinical import CLINICAL_SCALARS, measures as clinical_measures
 from ..constants import FS, N_TR
 from ..physics.bilateral_kernel import BI_N_OUT
 from ..posture import rest_x02
 from ..presets import get_lesion, lesion_id
+from ..registration import make_time_limit
+from ..simulate import SimulationResult
 from ..simulator import SimulationError, Simulator, onset_ramp
 from . import features as F
 from .config import EnvConfig, control_samples
 from .episode import PHASES, Episodes
+from .render import render_frame
 from .tasks import TASKS, make_task
 from .tasks.base import Task, TaskContext
 
@@ -743,8 +747,6 @@ class LarynxEnv(gym.Env):
             self._episode_out.append(self.last_output.copy())
         obs, reward, terminated, truncated, info = step_result
         if (terminated or truncated) and self._episode_out:
-            from ..clinical import CLINICAL_SCALARS, measures as clinical_measures
-            from ..simulate import SimulationResult
             res = SimulationResult.from_output(np.concatenate(self._episode_out))
             if self.cfg.clinical_info:
                 try:
@@ -760,7 +762,6 @@ class LarynxEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_frame
         return render_frame(self)
 
     def close(self):
@@ -799,7 +800,6 @@ def make_registered(task, **kwargs):
     env, ``env.spec.max_episode_steps`` and time-aware wrappers agree; see
     :mod:`larynx_env.registration`.
     """
-    from ..registration import make_time_limit
     return LarynxEnv(task=task, max_episode_steps=make_time_limit(), **kwargs)
 
 

@@ -15,6 +15,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from .inference import RecordingError, infer, infer_track
+from .plots import plot_marginals, plot_track
+
 __all__ = ["main", "parser"]
 
 
@@ -39,8 +42,6 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    from .inference import RecordingError, infer, infer_track
-    from .plots import plot_marginals, plot_track
     out = Path(args.out) if args.out else Path(args.wav).with_suffix("")
     try:
         if args.track:

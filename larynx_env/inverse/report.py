@@ -18,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import validation as V
+from .posterior import Posterior, default_posterior
 from .prior import NAMES
 from .simulation import Dataset
-from . import validation as V
 
 __all__ = ["main", "SECTIONS"]
 
@@ -97,7 +98,6 @@ def main(argv=None) -> int:
 
     def want(k):
         return sections is None or k in sections
-    from .posterior import Posterior, default_posterior
     if a.posterior:
         posts = {k: Posterior.load(f"{a.posterior}_{k}") for k in ("calibrated", "level_free")}
     else:

@@ -26,6 +26,7 @@ import torch
 from sbi.utils import RestrictionEstimator
 
 from .posterior import box_prior
+from .prior import sample_box
 from .simulation import Dataset
 
 __all__ = ["PhonationRestriction", "MARGIN"]
@@ -119,7 +120,6 @@ class PhonationRestriction:
 
     def acceptance(self, n: int = 100000, seed: int = 0) -> dict:
         """Fraction of ``n`` box draws accepted, per vowel."""
-        from .prior import sample_box
         th = sample_box(n, np.random.default_rng(seed))
         return {v: float(np.mean(self.accept(th, v))) for v in self._priors}
 

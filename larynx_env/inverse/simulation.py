@@ -30,7 +30,9 @@ from threadpoolctl import threadpool_limits
 
 from .. import layout as L
 from ..constants import FS, N_TR
+from ..progress import Progress
 from ..simulator import SimulationError, Simulator, onset_ramp
+from ..workers import worker_pool
 from .features import FEATURES, segment_samples, voice_features
 from .prior import sample_box
 
@@ -238,7 +240,6 @@ def _run_pool(jobs, workers, cfg, bar):
             bar.update(len(j[0]))
         return results
     from concurrent.futures import as_completed
-    from ..workers import worker_pool
     with threadpool_limits(limits=1, user_api="blas"):
         simulate_features(np.array([0.5, 0.5, 0.0, 0.1, 0.25, 800.0]), "A", 0, cfg)   # compile before forking
     with worker_pool(workers) as ex:
@@ -319,7 +320,6 @@ def simulate_dataset(n_draws: int, vowels=("A", "i"), seed: int = 0, workers: in
     progress : str
         :class:`larynx_env.progress.Progress` mode (a bar or log lines).
     """
-    from ..progress import Progress
     rng = np.random.default_rng(seed)
     vowels = tuple(vowels)
     jobs, n_proposed = [], {}

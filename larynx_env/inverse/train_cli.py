@@ -32,6 +32,13 @@ import json
 import os
 from pathlib import Path
 
+import torch
+
+from .posterior import DEFAULT_DIR
+from .restriction import PhonationRestriction
+from .simulation import Dataset, SimConfig, generate_batches, load_batches
+from .training import ARCH, train_posterior
+
 __all__ = ["main", "parser"]
 
 
@@ -71,7 +78,6 @@ def parser() -> argparse.ArgumentParser:
 
 def _restriction(args, sims: Path, vowels, box, holdout):
     """Train (or retrain: it is deterministic) the restriction on the first round; record it."""
-    from .restriction import PhonationRestriction
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):                 # sbi prints every epoch
         r = PhonationRestriction.train(box, seed=args.seed, vowels=vowels, log=lambda *a: None)
@@ -85,10 +91,7 @@ def _restriction(args, sims: Path, vowels, box, holdout):
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    import torch
     torch.set_num_threads(max(1, args.threads))
-    from .posterior import DEFAULT_DIR
-    from .simulation import SimConfig, generate_batches, load_batches
     vowels = tuple(v.strip() for v in args.vowels.split(",") if v.strip())
     which = [w.strip() for w in args.posteriors.split(",") if w.strip()]
     bad = [w for w in which if w not in ("calibrated", "level_free")]
@@ -111,14 +114,12 @@ def main(argv=None) -> int:
     if args.simulate_only:
         return 0
     parts = [box] + ([load_batches(sims / "restricted")] if (sims / "restricted").exists() else [])
-    from .simulation import Dataset
     train = Dataset.concat(parts)
     n_sim = sum(train.n_drawn.values())
     print(f"training on {len(train)} phonating voices of {n_sim} simulations "
           f"({sum(train.n_proposed.values())} box draws examined; simulation {train.cpu_s:.0f} CPU s, "
           f"{train.cpu_s / max(n_sim, 1) * 1e3:.1f} ms per simulation, "
           f"{train.cpu_s / max(len(train), 1) * 1e3:.1f} ms per phonating voice)")
-    from .training import ARCH, train_posterior
     arch = dict(ARCH)
     if args.hidden:
         arch["hidden_features"] = args.hidden

@@ -13,6 +13,7 @@ from ..presets import ACTIVATION_SETS
 from .features import FEATURES
 from .inference import infer, infer_track
 from .prior import HIGH, LOW, NAMES
+from .simulation import simulate_features
 
 __all__ = ["sbc", "identifiability", "recovery", "held_out_recovery", "mismatch", "tracks", "cost",
            "markdown_table", "update_markers"]
@@ -230,7 +231,6 @@ def cost(post, seed: int = 0, reps: int = 3) -> dict:
             ts.append(time.process_time() - c0)
         out[label] = float(np.median(ts))
     from threadpoolctl import threadpool_limits
-    from .simulation import simulate_features
     th = np.array(list(ACTIVATION_SETS["I"]) + [800.0])
     ts = []
     with threadpool_limits(limits=1, user_api="blas"):           # as in the training tasks

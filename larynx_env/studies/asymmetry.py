@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..presets import ACTIVATION_SETS, get_lesion
+from ..simulate import simulate
+from ..simulator import SimulationError
 from ..validation import MUSCLES
 
 __all__ = ["AsymmetryCase", "CASE_COLUMNS", "run_case", "run_cases", "side_sweep", "lesion_cases", "case_table"]
@@ -56,8 +58,6 @@ def run_case(case: AsymmetryCase) -> dict:
     """Simulate one case; returns its parameters and measures (:data:`CASE_COLUMNS`).
 
     A numerical blow-up is recorded in ``error`` (the measures are NaN), not raised."""
-    from ..simulate import simulate
-    from ..simulator import SimulationError
     row = case.row()
     try:
         r = simulate({"left": list(case.left), "right": list(case.right)}, ps=case.ps, vowel=case.vowel,

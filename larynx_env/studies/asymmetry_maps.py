@@ -31,6 +31,8 @@ import numpy as np
 
 from tqdm import tqdm
 
+from ..presets import LESIONS
+from .asymmetry import case_table, lesion_cases, run_cases, side_sweep
 from .tables import write_rows_csv
 
 PARTS = ("ta", "ct", "lesions")
@@ -99,9 +101,6 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--quick", action="store_true", help="3 levels, 0.3 s per case")
     args = ap.parse_args(argv)
-
-    from larynx_env.presets import LESIONS
-    from larynx_env.studies.asymmetry import case_table, lesion_cases, run_cases, side_sweep
 
     parts = [p.strip() for p in args.parts.split(",") if p.strip()]
     bad = [p for p in parts if p not in PARTS]

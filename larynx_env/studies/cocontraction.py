@@ -52,7 +52,11 @@ from pathlib import Path
 
 import numpy as np
 
+import larynx_env
+from larynx_env.clinical import sustained_vowel
+from larynx_env.constants import TABLE
 from larynx_env.presets import ACTIVATION_SETS
+from larynx_env.vocal_tracts import TABLE3_VOWELS, canonical_vowel
 
 from .tables import mean_sd, mean_sd_text, report_failed, run_rows, write_rows_csv
 
@@ -110,8 +114,6 @@ def fmt_act(a) -> str:
 # ----------------------------------------------------------------------------- model evaluations
 def posture_values(a, duration: float = 1.0) -> dict:
     """Steady-state posture measures of an activation."""
-    import larynx_env
-    from larynx_env.constants import TABLE
     p = larynx_env.posture(list(a), duration=duration)
     return {"strain_pct": 100.0 * p.strain, "vp_distance_pct": p.vp_distance_pct, "a_pgo_mm2": 1e6 * p.a_pgo,
             "a_mgo_rest_mm2": 1e6 * TABLE["L0_male"] * (1.0 + p.strain) * max(p.x02, 0.0)}
@@ -119,7 +121,6 @@ def posture_values(a, duration: float = 1.0) -> dict:
 
 def phonation_values(a, ps: float, vowel: str, duration: float, spl_key: str) -> dict:
     """f0 (M1) and SPL of a short noise-free simulation (NaN when it fails)."""
-    import larynx_env
     try:
         r = larynx_env.simulate(list(a), ps=ps, vowel=vowel, duration=duration, noise=False)
         m = larynx_env.voice_measures(r)
@@ -301,7 +302,6 @@ def run_case(label: str, a, vowel: str, ps: float, duration: float, clinical=Non
     measures (:func:`larynx_env.clinical.sustained_vowel`: 1.5 s with aspiration noise and
     that variability, seed 0, Praat over the last 1 s).
     """
-    import larynx_env
     t0 = time.perf_counter()
     row = {"set": label, "vowel": vowel, "ipa": IPA.get(vowel, vowel), "ps": ps}
     try:
@@ -313,7 +313,6 @@ def run_case(label: str, a, vowel: str, ps: float, duration: float, clinical=Non
     for k in ("f0", "oq", "clq", "ac_flow", "dc_flow", "mfdr", "h1h2", "spl", "lh_ratio") + EXTRA_KEYS:
         row[k] = m[k]
     if clinical is not None:
-        from larynx_env.clinical import sustained_vowel
         try:
             row.update(sustained_vowel(list(a), ps=ps, vowel=vowel, variability=clinical))
         except (larynx_env.SimulationError, ValueError) as exc:
@@ -417,7 +416,6 @@ def parse_activation(text: str) -> tuple:
 
 
 def parse_vowels(text: str) -> tuple:
-    from larynx_env.vocal_tracts import canonical_vowel
     out = []
     for v in text.split(","):
         v = v.strip()
@@ -500,16 +498,13 @@ def main(argv=None) -> int:
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         p.error("--workers: must be >= 1")
-    from larynx_env.vocal_tracts import TABLE3_VOWELS
     try:
         vowels = parse_vowels(args.vowels) if args.vowels else (QUICK_VOWELS if args.quick else TABLE3_VOWELS)
         manual = [parse_activation(t) for t in args.activation]
-        from larynx_env.vocal_tracts import canonical_vowel
         search_vowel = canonical_vowel(args.search_vowel)
     except ValueError as exc:
         p.error(str(exc) if str(exc).startswith("--") else f"--search-vowel: {exc}")
 
-    import larynx_env
     # warm the compiled kernels in the parent: forked workers inherit them
     larynx_env.posture([0.5, 0.5, 0.0, 0.1, 0.25], duration=0.01)
     larynx_env.simulate([0.5, 0.5, 0.0, 0.1, 0.25], ps=800.0, duration=0.01, noise=False)

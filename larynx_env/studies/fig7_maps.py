@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+import larynx_env
+
 from .tables import run_rows, write_rows_csv
 
 VOWELS = ("AE", "i", "A", "u", "o", "e", "none")
@@ -71,8 +73,6 @@ REF_MAPS = {
 
 def run_row(vowel: str, ps: float, ct: float, tas, duration: float) -> list[dict]:
     """Simulate one a_CT row of a map (executed in a worker process)."""
-    import larynx_env
-
     rows = []
     for ta in tas:
         t0 = time.perf_counter()

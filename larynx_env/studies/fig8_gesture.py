@@ -36,6 +36,7 @@ import numpy as np
 from tqdm import tqdm
 
 import larynx_env
+from larynx_env.cli import plot_spectrogram
 from larynx_env.measures import f0_autocov
 
 FS = 44100.0
@@ -200,7 +201,6 @@ def main(argv=None) -> int:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from larynx_env.cli import plot_spectrogram
 
     ncol = len(runs)
     fig, axes = plt.subplots(5, ncol, figsize=(4.6 * ncol + 0.6, 10), sharex=True, squeeze=False,

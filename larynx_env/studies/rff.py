@@ -25,6 +25,8 @@ import numpy as np
 
 from ..clinical import rff
 from ..clinical._rff import RFF_CYCLES
+from ..simulate import simulate
+from ..workers import worker_pool
 from . import rff_output
 
 __all__ = ["STRATEGIES", "MECHANISMS", "Mechanism", "VCV", "vcv_activation", "vcv_pressure", "run_vcv",
@@ -150,7 +152,6 @@ def run_vcv(strategy: str, mechanism: str = "none", seed: int = 0, vcv: VCV = VC
     ``onset`` (10 st each), their f0 (Hz), the voiceless interval (s), ``error``) and
     ``ptg_onset`` (mean transglottal pressure psub - psup over the first onset cycle of the
     area, Pa; NaN when not measurable)."""
-    from ..simulate import simulate
     add, ct, ta = STRATEGIES[strategy]
     mech = MECHANISMS[mechanism]
     act = vcv_activation(add, ct, ta, vcv.c0, vcv.c1, vcv.ramp, vcv.pca, mech)
@@ -179,7 +180,6 @@ def run_study(strategies, mechanisms, seeds, vcv: VCV = VCV(), variability="typi
     jobs = [(s, m, seed, vcv, variability) for s in strategies for m in mechanisms for seed in seeds]
     if workers <= 1:
         return [_run(j) for j in jobs]
-    from ..workers import worker_pool
     with worker_pool(workers) as pool:
         return list(pool.map(_run, jobs))
 

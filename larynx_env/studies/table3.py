@@ -31,10 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .tables import mean_sd, mean_sd_text, report_failed, run_rows, write_rows_csv
-
+import larynx_env
+from larynx_env.constants import TABLE
+from larynx_env.posture import rest_x02
 from larynx_env.presets import ACTIVATION_SETS as SETS
 from larynx_env.vocal_tracts import TABLE3_VOWELS
+
+from .tables import mean_sd, mean_sd_text, report_failed, run_rows, write_rows_csv
+
 IPA = {"AE": "æ", "V": "ʌ", "A": "ɑ", "e": "e", "E": "ɛ", "I": "ɪ", "i": "i", "o": "o", "u": "u", "U": "ʊ"}
 
 #: (key, label, unit) of the Table 3 rows
@@ -106,10 +110,6 @@ REF_I_VOWELS = {
 
 def run_case(set_name: str, vowel: str, ps: float, duration: float, noise: bool, seed) -> dict:
     """One simulation and its Table 3 measures (executed in a worker process)."""
-    import larynx_env
-    from larynx_env.constants import TABLE
-    from larynx_env.posture import rest_x02
-
     t0 = time.perf_counter()
     row = {"set": set_name, "vowel": vowel, "ipa": IPA.get(vowel, vowel), "ps": ps}
     try:

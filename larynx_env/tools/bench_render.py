@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from larynx_env import ENV_IDS
+
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -25,7 +27,6 @@ def main(argv=None) -> int:
         p.error("--frames: expected an integer >= 1")
     import gymnasium as gym
 
-    from larynx_env import ENV_IDS
     out = Path(args.png_dir) if args.png_dir else None
     if out:
         out.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from larynx_env.vector import LarynxVectorEnv, set_threads
+from larynx_env.vector.kernel import advance_blocks, block_size
+
 __all__ = ["MODES", "NATIVE_THREADS", "REPEATS", "rate", "make_runner", "serve", "ModeProcess", "measure",
            "busy_processes", "threads_study", "threads_ab"]
 
@@ -88,7 +91,6 @@ class Sync:
 
 def _worker(conn, env_id: str, n: int, seed: int):
     import gymnasium as gym
-    import larynx_env.envs  # noqa: F401  (registers the ids)
     venv = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n)])
     venv.reset(seed=seed)
     conn.send(venv.single_action_space.shape)
@@ -137,7 +139,6 @@ class Native:
     """``larynx_env.vector.LarynxVectorEnv`` of ``n`` envs on ``threads`` threads of the compiled kernel."""
 
     def __init__(self, env_id: str, n: int, threads: int, rng):
-        from larynx_env.vector import LarynxVectorEnv, set_threads
         self.threads, self.set_threads = threads, set_threads
         self.venv = LarynxVectorEnv(env_id, n, threads=threads)
         self.venv.reset(seed=0)
@@ -161,7 +162,6 @@ class NativeKernel(Native):
 
     def __init__(self, env_id: str, n: int, threads: int, rng):
         super().__init__(env_id, n, threads, rng)
-        from larynx_env.vector.kernel import advance_blocks, block_size
         for _ in range(30):
             super().step()
         v = self.venv
@@ -180,7 +180,6 @@ class NativeKernel(Native):
 
 def make_runner(mode: str, env_id: str, n: int, seed: int):
     """The runner of ``mode`` (one of :data:`MODES`): ``step()`` advances ``per_call`` env-steps."""
-    import larynx_env.envs  # noqa: F401  (registers the ids)
     rng = np.random.default_rng(seed)
     if mode == "single":
         return Single(env_id, rng)
@@ -322,7 +321,6 @@ def threads_ab(env_id: str, n: int, seconds: float, competitors: int, blocks: in
     Returns the median rate of each and the median and range of the per-block ratio
     adaptive / 1 thread (pairs of neighbouring blocks share the machine's state).
     """
-    from larynx_env.vector import LarynxVectorEnv, set_threads
     with busy_processes(competitors):
         fixed = LarynxVectorEnv(env_id, n, threads=1)
         auto = LarynxVectorEnv(env_id, n)

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from larynx_env.configs import CONFIG_DIR
+from larynx_env.envs.config import gym_make_kwargs, load_yaml
 
 HEADER = """\
 # rl-zoo3 hyperparameters ({algo}) of larynx-env, written by scripts/rl_zoo_configs.py from the
@@ -34,7 +35,6 @@ def zoo_entry(path: Path) -> tuple[str, str, dict]:
     """``(algo, env_id, hyperparameters)`` of one training config in rl-zoo's format."""
     import yaml
 
-    from larynx_env.envs.config import gym_make_kwargs, load_yaml
     cfg = load_yaml(path)
     tr = cfg.get("train") or {}
     env_id = cfg["env_id"]

@@ -36,14 +36,13 @@ from ..physics.tissue import N_TISSUE_PARAMS, N_TISSUES
 from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
 from .kernel import advance_batch, advance_blocks, block_size, posture_batch
 from .threads import clamp_threads, launch_numba_threads, numba_threads, thread_policy
+from ..registration import ENTRY_POINT, ENV_IDS, env_id, split_versioned
 
 
 def _env_spec(env_id: str):
-    from ..registration import ENTRY_POINT
     try:
         spec = gym.spec(env_id)
     except gym.error.Error as exc:
-        from ..registration import ENV_IDS
         raise ValueError(f"env_id: unknown {env_id!r}; valid: {', '.join(ENV_IDS)}") from exc
     if spec.entry_point not in (ENTRY_POINT, "larynx_env.envs.larynx:LarynxEnv", LarynxEnv):
         raise ValueError(f"env_id: {env_id!r} is not a larynx environment")
@@ -56,7 +55,6 @@ def make_vector(num_envs: int = 1, task: str = "PitchTarget", max_episode_steps=
     Builds a :class:`LarynxVectorEnv`; ``max_episode_steps`` (the registered episode unless
     given to ``make_vec``) sets the sub-envs' truncation, as ``TimeLimit`` does for ``gymnasium.make``.
     """
-    from ..registration import env_id, split_versioned
     name, version = split_versioned(task)       # the registered kwargs: "PitchTarget" (v0), "VoicingGesture-v1"
     return LarynxVectorEnv(env_id(name, version or 0), num_envs, max_episode_steps=max_episode_steps, **kwargs)
 

@@ -1,6 +1,7 @@
 """Tasks of the larynx environments: targets, reward terms and episode end."""
 from __future__ import annotations
 
+from ...registration import split_versioned, version_options
 from .base import RewardTerm, Task, TaskContext
 from .hyperfunction import HyperfunctionTask
 from .loudness import LoudnessTargetTask, PitchLoudnessTask
@@ -21,7 +22,6 @@ def make_task(name: str, **options) -> Task:
     registered version (``"VoicingGesture-v1"``): that version's options, with ``options``
     applied on top of them.
     """
-    from ...registration import split_versioned, version_options
     base, version = split_versioned(name)
     if base not in TASKS:
         raise ValueError(f"task: unknown task {name!r}; valid: {', '.join(TASKS)}")

@@ -6,6 +6,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ...measures import spl_far
+from ...simulate import simulate
 from .base import RewardTerm
 from .common import check_activation, check_number, clip01, effort
 from .loudness import PitchLoudnessTask
@@ -18,8 +20,6 @@ def pressure_for_spl_curve(activation: tuple, vowel: str, params, distance: floa
     Noise-free 0.4 s runs at 13 pressures in 300–2500 Pa; SPL over the last 100 ms.
     Returns (ps, spl) arrays with spl made non-decreasing.
     """
-    from ...measures import spl_far
-    from ...simulate import simulate
     ps = np.linspace(300.0, 2500.0, 13)
     spl = []
     for p in ps:
