@@ -5,6 +5,8 @@ this module, and the modules that import it, load without torch.
 """
 from __future__ import annotations
 
+import platform
+
 import numpy as np
 
 from larynx_env.envs.config import gym_make_kwargs

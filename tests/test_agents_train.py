@@ -98,3 +98,21 @@ def test_train_config_errors(tmp_path):
     assert r.returncode == 2 and "learning_rat" in r.stderr
     r = _train("--resume", tmp_path / "missing.zip", "--out", tmp_path / "y")
     assert r.returncode == 2 and "--resume" in r.stderr
+
+
+@pytest.mark.train
+def test_make_vec_subproc_starts_its_worker_processes():
+    """``train.vec: subproc`` with more than one env builds SB3's ``SubprocVecEnv`` (a start
+    method by platform), whose workers step the envs."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from agents.vec import make_vec
+    venv = make_vec({"env_id": "Larynx/Posture-v0", "env": {}, "task": {}}, 2, 0, "subproc", monitor=False)
+    try:
+        assert isinstance(venv, SubprocVecEnv) and venv.num_envs == 2
+        obs = venv.reset()
+        obs, reward, done, info = venv.step(np.zeros((2, *venv.action_space.shape), np.float32))
+        assert obs.shape[0] == 2 and reward.shape == (2,) and np.isfinite(reward).all()
+    finally:
+        venv.close()
