@@ -5,7 +5,9 @@ holds copies of the functions it calls (numba inlines those marked ``inline="alw
 LLVM inlines small ones), so after an edit of a callee in another file (a ``git pull``
 into an editable install, say), a caller's cache would still run the old callee. Here the
 package's functions use numba's own cache locators with one change: their source stamp
-also holds a digest of every source file of the package that uses numba. Any change there
+also holds a digest of the package's compiled sources (:func:`compiled_sources`: the
+modules that import numba and the package modules they import, whose values numba freezes
+into the compiled code; a mention of numba in a docstring does not count). Any change there
 invalidates every cached function of the package once (a full recompile, about a minute),
 and a stale copy is never run.
 
@@ -29,8 +31,10 @@ A cache that cannot be used never stops a run; it is bypassed with one warning
 """
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -38,20 +42,127 @@ ROOT = Path(__file__).resolve().parent
 _digest: str | None = None
 
 
-def sources_digest(root: Path = ROOT) -> str:
-    """SHA-1 of the relative paths and contents of the ``.py`` files under ``root`` that
-    mention numba (sorted by path; ``__pycache__`` skipped; an unreadable file counts by its
-    path, so that the import never fails here)."""
-    h = hashlib.sha1()
-    for p in sorted(root.rglob("*.py")):
+def _module_level(tree: ast.Module):
+    """The module-level statements of ``tree``, also those inside a module-level ``if``,
+    ``try`` or ``with`` (not inside functions or classes)."""
+    todo = list(tree.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers"):
+            if isinstance(node, (ast.If, ast.Try, ast.With)) or type(node).__name__ == "TryStar":
+                for child in getattr(node, field, ()):
+                    todo.extend(child.body if isinstance(child, ast.ExceptHandler) else [child])
+
+
+def _is_numba(name: str | None) -> bool:
+    return name is not None and (name == "numba" or name.startswith("numba."))
+
+
+def _imports(tree: ast.Module, module: str, is_package: bool, package: str, known) -> tuple:
+    """``(imports_numba, modules)`` of a parsed module ``module`` (dotted, relative to the
+    package root; ``""`` for the root's ``__init__``): whether it imports numba at module
+    level, and the package modules (of ``known``) it imports there: ``from .x import y``
+    names ``x.y`` if that is a module, else ``x``."""
+    uses_numba = False
+    mods: set = set()
+    here = module.split(".") if module else []
+    base_pkg = here if is_package else here[:-1]
+    for node in _module_level(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                uses_numba |= _is_numba(a.name)
+                if a.name.startswith(package + "."):
+                    mods.add(a.name[len(package) + 1:])
+        elif isinstance(node, ast.ImportFrom):
+            if node.level == 0:
+                uses_numba |= _is_numba(node.module)
+                if node.module is None or not (node.module == package or node.module.startswith(package + ".")):
+                    continue
+                parts = node.module.split(".")[1:]
+            else:
+                if node.level - 1 > len(base_pkg):
+                    continue                       # above the package root
+                parts = base_pkg[:len(base_pkg) - (node.level - 1)] + (node.module.split(".") if node.module else [])
+            for a in node.names:
+                sub = ".".join(parts + [a.name])
+                mods.add(sub if sub in known else ".".join(parts))
+    return uses_numba, mods
+
+
+_DEFINITION = re.compile(rb"^(?:def |class |async def |@)", re.M)
+
+
+def _parse_imports(data: bytes) -> ast.Module:
+    """The module's statements up to its first top-level definition (where its imports
+    are), or all of them if that prefix does not parse on its own."""
+    m = _DEFINITION.search(data)
+    if m is not None:
+        try:
+            return ast.parse(data[:m.start()])
+        except (SyntaxError, ValueError):
+            pass
+    return ast.parse(data)
+
+
+def compiled_sources(root: Path = ROOT) -> list:
+    """The ``.py`` files under ``root`` (``__pycache__`` skipped) whose content a compiled
+    function of the package can depend on, sorted: those that import numba at module level
+    (``import numba``, ``from numba import njit``, also inside a module-level ``try``), and
+    the package modules they import at module level, transitively (numba freezes their
+    global values, ``layout``'s indices say, into the compiled code). A mention of numba in
+    a docstring or comment, or an import inside a function, does not make a module one; a
+    file that cannot be read or parsed counts (it cannot be told apart)."""
+    files = {}
+    for p in root.rglob("*.py"):
         if "__pycache__" in p.parts:
             continue
+        rel = p.relative_to(root).with_suffix("").parts
+        is_package = rel[-1] == "__init__"
+        files[".".join(rel[:-1] if is_package else rel)] = (p, is_package)
+    package = root.name
+    graph: dict = {}
+
+    def imports(name):
+        p, is_package = files[name]
+        try:
+            data = p.read_bytes()
+            uses_numba, mods = _imports(_parse_imports(data), name, is_package, package, files)
+        except (OSError, SyntaxError, ValueError):
+            return True, set()
+        return uses_numba, {m for m in mods if m in files and m != name}
+
+    todo = []
+    for name, (p, _) in files.items():
+        try:
+            mentions = b"numba" in p.read_bytes()
+        except OSError:
+            mentions = True
+        if mentions:
+            uses_numba, graph[name] = imports(name)
+            if uses_numba:
+                todo.append(name)
+    keep: set = set()
+    while todo:
+        m = todo.pop()
+        if m in keep:
+            continue
+        keep.add(m)
+        if m not in graph:
+            graph[m] = imports(m)[1]
+        todo.extend(graph[m])
+    return sorted(files[m][0] for m in keep)
+
+
+def sources_digest(root: Path = ROOT) -> str:
+    """SHA-1 of the relative paths and contents of :func:`compiled_sources` under ``root``
+    (sorted by path; an unreadable file counts by its path, so that the import never fails here)."""
+    h = hashlib.sha1()
+    for p in compiled_sources(root):
         try:
             data = p.read_bytes()
         except OSError:                          # unreadable: its name still counts
             data = b"numba: unreadable"
-        if b"numba" not in data:
-            continue
         h.update(p.relative_to(root).as_posix().encode())
         h.update(b"\0")
         h.update(data)

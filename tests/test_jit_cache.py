@@ -36,6 +36,42 @@ def test_digest_follows_numba_sources_only(tmp_path):
     assert J.sources_digest(tmp_path) not in (d0, d1)
 
 
+def test_digest_counts_compiled_sources_and_their_imports_only(tmp_path):
+    """A module that only mentions numba (a docstring, a version report importing it in a
+    function) is not a compiled source; a module a compiled one imports (its constants,
+    frozen into the compiled code) is, also through a package and transitively."""
+    (tmp_path / "__init__.py").write_text('"""A package; numba compiles its kernels."""\n')
+    (tmp_path / "layout.py").write_text("from .sizes import N\nX = N + 1\n")
+    (tmp_path / "sizes.py").write_text("N = 3\n")
+    (tmp_path / "kern").mkdir()
+    (tmp_path / "kern" / "__init__.py").write_text("")
+    (tmp_path / "kern" / "k.py").write_text(
+        "import math\ntry:\n    import numba\nexcept ImportError:\n    numba = None\n"
+        "from .. import layout as L\n\n\ndef f():\n    return L.X\n")
+    (tmp_path / "api.py").write_text('"""Steps the numba kernels."""\nfrom .kern.k import f\n\n\n'
+                                     'def versions():\n    import numba\n    return numba.__version__\n')
+    d0 = J.sources_digest(tmp_path)
+    (tmp_path / "__init__.py").write_text('"""A package; numba compiles its kernels (edited)."""\n')
+    (tmp_path / "api.py").write_text('"""Steps the numba kernels (edited)."""\nfrom .kern.k import f\n')
+    assert J.sources_digest(tmp_path) == d0
+    found = [p.relative_to(tmp_path).as_posix() for p in J.compiled_sources(tmp_path)]
+    assert found == ["kern/k.py", "layout.py", "sizes.py"]
+    (tmp_path / "sizes.py").write_text("N = 4\n")
+    d1 = J.sources_digest(tmp_path)
+    assert d1 != d0
+    (tmp_path / "kern" / "k.py").write_text("import numba\n\n\ndef f():\n    return 2\n")
+    assert J.sources_digest(tmp_path) not in (d0, d1)
+    # layout.py (and sizes.py) no longer imported by a compiled module: not counted
+    assert [p.name for p in J.compiled_sources(tmp_path)] == ["k.py"]
+
+
+def test_compiled_sources_of_the_package():
+    names = {p.relative_to(J.ROOT).as_posix() for p in J.compiled_sources()}
+    assert {"physics/kernel.py", "vector/kernel.py", "envs/features.py", "layout.py", "constants.py"} <= names
+    # these mention numba, but only in prose or in a function-local import
+    assert not names & {"__init__.py", "contracts.py", "vector/env.py", "vector/profile.py", "_jit_cache.py"}
+
+
 _SOURCE = textwrap.dedent("""
     from numba import njit
 
