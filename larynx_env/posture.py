@@ -119,7 +119,9 @@ def _run(act_rows: np.ndarray, n_steps: int, tissue: np.ndarray):
 
 @lru_cache(maxsize=8)
 def _rest_x02(key: bytes) -> float:
-    tissue = np.frombuffer(key).reshape(tissue_parameters().shape)
+    # a writable copy: a read-only array (np.frombuffer's) would compile read-only variants
+    # of posture_advance and its callees, which the simulators' writable arrays do not use
+    tissue = np.frombuffer(key).reshape(tissue_parameters().shape).copy()
     n = int(round(FS_POSTURE))
     state, _ = _run(np.zeros((1, 5)), n, tissue)
     return float(state[L.X02])

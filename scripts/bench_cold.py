@@ -1,14 +1,20 @@
 #!/usr/bin/env python
 """Cold start: seconds from an empty numba cache to the first batched env step.
 
-    python scripts/bench_cold.py [--runs 3] [--baseline DIR] [--json F]
-    python scripts/bench_cold.py --dispatchers 25
+    python scripts/bench_cold.py [--runs 3] [--baseline DIR] [--json F] [--only vector]
+    python scripts/bench_cold.py --dispatchers 25 [--only vector]
 
 Each run is a fresh process with an empty ``NUMBA_CACHE_DIR`` that imports the package,
 runs a 0.1 s ``simulate()``, makes a ``Larynx/PitchTarget-v0`` env (reset and one step)
 and an 8-env ``LarynxVectorEnv`` (reset and one step); then a second process does the
 same on the cache the first one left (the warm start). Prints each phase's wall and CPU
-time (CPU time is what to compare on a shared machine). ``--baseline DIR`` runs another
+time (CPU time is what to compare on a shared machine), cumulative; on an empty cache the
+vector env compiles its batched kernels in a background process
+(:mod:`larynx_env.vector.precompile`) and steps env by env meanwhile: "vector step" is
+its first step, "batched step" the first step with the batched kernels, after the
+background process ended (its CPU time is reported as the children's). ``--only vector`` probes a
+process that makes the 8-env vector env and steps it, nothing else first (the issue's
+measure: an empty cache to the first batched step). ``--baseline DIR`` runs another
 checkout of the package (``git worktree add /tmp/old <rev>``) in alternating processes.
 
 ``--dispatchers N`` instead runs one cold probe that records numba's ``numba:compile``
@@ -45,37 +51,47 @@ event.register("numba:compile", _Compiles())
 """
 
 PROBE = r"""
-import json, time
+import json, resource, time
 w0, c0 = time.perf_counter(), time.process_time()
 marks = {}
 def mark(name):
-    marks[name] = (time.perf_counter() - w0, time.process_time() - c0)
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    marks[name] = (time.perf_counter() - w0, time.process_time() - c0, ch.ru_utime + ch.ru_stime)
 import numpy as np
 import larynx_env
 mark("import")
-larynx_env.simulate([0.2, 0.2, 0.0, 0.3, 0.3], duration=0.1, seed=0)
-mark("simulate")
-import gymnasium as gym
-env = gym.make("Larynx/PitchTarget-v0")
-env.reset(seed=0)
-env.step(env.action_space.sample())
-mark("env step")
+if ONLY != "vector":
+    larynx_env.simulate([0.2, 0.2, 0.0, 0.3, 0.3], duration=0.1, seed=0)
+    mark("simulate")
+    import gymnasium as gym
+    env = gym.make("Larynx/PitchTarget-v0")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    mark("env step")
 from larynx_env.vector import LarynxVectorEnv
 venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 8)
+mark("vector make")
 venv.reset(seed=0)
+mark("vector reset")
 venv.step(venv.action_space.sample())
 mark("vector step")
+if getattr(venv, "_kernel_job", None) is not None:     # batched kernels compiling in the background
+    while not venv._kernels_ready():
+        time.sleep(0.02)
+venv.step(venv.action_space.sample())
+mark("batched step")
 if "_excl" in globals():
     marks["dispatchers"] = sorted(([k, v, _count[k]] for k, v in _excl.items()), key=lambda r: -r[1])
 print(json.dumps(marks))
 """
 
 
-def run_probe(root: Path, cache: str, dispatchers: bool = False) -> dict:
-    """The probe's cumulative (wall, cpu) seconds per phase, in a process importing ``root``'s package."""
+def run_probe(root: Path, cache: str, dispatchers: bool = False, only: str = "all") -> dict:
+    """The probe's cumulative (wall, cpu) seconds per phase, in a process importing ``root``'s
+    package; ``only="vector"``: the vector env alone (no ``simulate()``, no single env first)."""
     env = dict(os.environ, PYTHONPATH=str(root), NUMBA_CACHE_DIR=cache)
-    res = subprocess.run([sys.executable, "-c", (LISTENER if dispatchers else "") + PROBE], env=env, capture_output=True, text=True, check=True,
-                         cwd=root)
+    code = f"ONLY = {only!r}\n" + (LISTENER if dispatchers else "") + PROBE
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True, cwd=root)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -84,12 +100,14 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--baseline", type=Path, default=None, help="another checkout, measured alternately")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--only", choices=("all", "vector"), default="all",
+                    help="vector: a process that only makes the vector env and steps it")
     ap.add_argument("--dispatchers", type=int, default=0, metavar="N",
                     help="one cold probe: the N costliest compiled functions")
     args = ap.parse_args(argv)
     if args.dispatchers:
         with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
-            marks = run_probe(Path(__file__).resolve().parents[1], cache, dispatchers=True)
+            marks = run_probe(Path(__file__).resolve().parents[1], cache, dispatchers=True, only=args.only)
         rows = marks.pop("dispatchers")
         print(f"cold start: {marks['vector step'][1]:.1f} s CPU, {sum(r[1] for r in rows):.1f} s of it compiling "
               f"{sum(r[2] for r in rows)} specialisations of {len(rows)} functions")
@@ -105,11 +123,12 @@ def main(argv=None) -> int:
         for name, root in trees.items():
             with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
                 for start in ("cold", "warm"):
-                    marks = run_probe(root, cache)
+                    marks = run_probe(root, cache, only=args.only)
                     rows.append({"tree": name, "run": i, "start": start, "marks": marks})
-                    total = marks["vector step"]
-                    print(f"{name} run {i} {start}: wall {total[0]:6.1f} s  cpu {total[1]:6.1f} s   "
-                          + "  ".join(f"{k} {v[1]:.1f}" for k, v in marks.items()), flush=True)
+                    first, full = marks["vector step"], marks["batched step"]
+                    print(f"{name} run {i} {start}: first batched step wall {first[0]:6.1f} s cpu {first[1]:6.1f} s; "
+                          f"batched kernels ready wall {full[0]:6.1f} s cpu {full[1]:6.1f} s + children {full[2]:.1f} s"
+                          "\n    cpu " + "  ".join(f"{k} {v[1]:.1f}" for k, v in marks.items()), flush=True)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0

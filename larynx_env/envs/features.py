@@ -162,7 +162,7 @@ def group_features(bufs, b0, b1, start, n, x02_rest, distance, fs, w, nfft, lag_
     for g in range(G):
         if f0_searchable(cs[g], st[g, _SCALE], lag_lo, lag_hi):
             if m != g:
-                xc[m] = xc[g]
+                _copy(xc[g], xc[m])
             row[g] = m
             m += 1
     f0 = np.zeros(G)
@@ -186,7 +186,7 @@ def group_features(bufs, b0, b1, start, n, x02_rest, distance, fs, w, nfft, lag_
         row[g] = -1
         if f0[g] > 0.0:
             if m != G + g:
-                y[m] = y[G + g]
+                _copy(y[G + g], y[m])
             row[g] = m
             m += 1
     spec_y = np.fft.rfft(y[:m], nfft)
@@ -329,6 +329,36 @@ def slide_and_features(bufs, start, width, new, cols, x02_rest, distance, fs, w,
     return s
 
 
+def slide_and_features_each(bufs, start, width, new, cols, x02_rest, distance, fs, w, nfft, lag_lo, lag_hi,
+                            nfft_ac, out, group=1):
+    """:func:`slide_and_features` with the single env's compiled code: the windows slid
+    by NumPy copies, then :func:`window_features` of each window (the same values bit for
+    bit; a window's features do not depend on the windows beside it). For a vector env
+    whose batched kernels are still being compiled (:mod:`larynx_env.vector.precompile`);
+    ``group`` is ignored."""
+    n = new.shape[2]
+    s = _slid_start.py_func(start, width, n, bufs.shape[2])
+    cols = np.asarray(cols)
+    if n >= width:
+        bufs[:, cols, :width] = new[:, cols, n - width:]
+    elif s == 0:
+        bufs[:, cols, :width - n] = bufs[:, cols, start + n:start + width]   # (a copy: fancy indexing)
+        bufs[:, cols, width - n:width] = new[:, cols]
+    else:
+        bufs[:, cols, start + width:start + width + n] = new[:, cols]
+    for b in range(bufs.shape[0]):
+        window_features(bufs[b, :, s:s + width], x02_rest, distance, fs, w, nfft, lag_lo, lag_hi, nfft_ac, out[b])
+    return s
+
+
+@njit(inline="always", error_model="numpy")
+def _copy(src, dst):
+    """``dst[:] = src`` for 1-D arrays of one length, as a loop: numba's array assignment
+    compiles its shape-mismatch error message (string formatting, ~2 s of compilation)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
 @njit(inline="always", error_model="numpy")
 def _slid_start(start, width, n, m):
     """Start of a ``width``-sample window at ``start`` in a row of ``m`` samples after ``n``
@@ -344,13 +374,13 @@ def _slide_row(row, start, s, width, new):
     W = width
     n = new.shape[0]
     if n >= W:
-        row[:W] = new[n - W:]
+        _copy(new[n - W:], row[:W])
     elif s == 0:
         for i in range(W - n):                       # forward copy: source behind destination
             row[i] = row[start + n + i]
-        row[W - n:W] = new
+        _copy(new, row[W - n:W])
     else:
-        row[start + W:start + W + n] = new
+        _copy(new, row[start + W:start + W + n])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -163,7 +163,7 @@ def _self_check() -> bool:
     for seed, n in ((0, 1), (1, 441), (2, 200_000), (2**63 - 5, 3)):
         g1, g2 = np.random.default_rng(seed), np.random.default_rng(seed)
         a = np.empty(n)
-        _fill(_address(g1), a)
+        _fill(np.uint64(_address(g1)), a)          # uint64, as fill_rows passes it: one specialisation
         b = g2.standard_normal(n)
         if not (np.array_equal(a, b) and np.array_equal(np.signbit(a), np.signbit(b))
                 and g1.bit_generator.state == g2.bit_generator.state):
@@ -212,7 +212,7 @@ def standard_normal_into(rng: np.random.Generator, out: np.ndarray) -> np.ndarra
     address = state_address(rng)
     if address and out.ndim == 1 and out.dtype == np.float64 and out.flags.c_contiguous:
         with rng.bit_generator.lock:
-            _fill(address, out)
+            _fill(np.uint64(address), out)
     else:
         out[...] = rng.standard_normal(out.shape)
     return out

@@ -34,6 +34,8 @@ from ..validation import kernel_array
 from ..physics.bilateral_kernel import MP_SIZE, advance_bilateral_batch
 from ..physics.tissue import N_TISSUE_PARAMS, N_TISSUES
 from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
+from ..physics.kernel import advance
+from . import precompile
 from .kernel import advance_batch, advance_blocks, block_size, posture_batch
 from .threads import clamp_threads, launch_numba_threads, numba_threads, thread_policy
 
@@ -279,6 +281,40 @@ class LarynxVectorEnv(VectorEnv):
         self._autoreset_envs = np.zeros(B, dtype=np.bool_)
         self._check_kernel_arrays()
         self._was_reset = np.zeros(B, dtype=np.bool_)     # envs reset at least once (masked resets)
+        # on a cold numba cache, the batched kernels compile in a background process while the
+        # steps run env by env on the single-env kernels (the same bits; vector.precompile)
+        self._kernel_job = precompile.start(self._batched_calls()) if self._batched_kernels else None
+
+    @property
+    def _batched_kernels(self) -> bool:
+        """Whether the steps use ``advance_blocks`` and ``slide_and_features``."""
+        return self.phonation and self._blocks and not self.bilateral
+
+    def _batched_calls(self) -> list:
+        """The batched kernels with arguments of the types a step passes them."""
+        return [(advance_blocks, (self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
+                                  self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, self._active,
+                                  1)),
+                (F.slide_and_features, (self._win_bufs, 0, self.envs[0].window_n, self._out, self._feat_cols,
+                                        *self._feat_args, self._feat_out, 1))]
+
+    def _kernels_ready(self) -> bool:
+        """Whether the batched kernels are to be called (not being compiled in the background)."""
+        if self._kernel_job is None:
+            return True
+        if precompile.ready(self._kernel_job):
+            self._kernel_job = None
+            return True
+        return False
+
+    def _advance_each(self, active) -> None:
+        """``advance_batch`` env by env: the single-env kernel for each active env (statuses
+        included, the same bits as ``advance_blocks``)."""
+        out = self._out.transpose(0, 2, 1)
+        self._status[:] = -1
+        for b in np.flatnonzero(active).tolist():
+            self._status[b] = advance(self._states[b], self._tissue[b], self._vf[b], self._sub[b], self._sup[b],
+                                      self._act[b], self._pl[b], self._w[b], self._use_noise[b], out[b])
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options=None):
@@ -502,6 +538,8 @@ class LarynxVectorEnv(VectorEnv):
             advance_bilateral_batch(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
                                     self._w, self._use_noise, self.envs[0].sim.mp, self._out.transpose(0, 2, 1),
                                     self._status, active)
+        elif self.phonation and self._blocks and not self._kernels_ready():
+            self._advance_each(active)
         elif self.phonation and self._blocks:
             advance_blocks(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
                            self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, active,
@@ -518,7 +556,8 @@ class LarynxVectorEnv(VectorEnv):
             for env, view in zip(self.envs, self._out_views):
                 if env.last_output is not view:
                     env.last_output = view               # valid until the next step
-            start = F.slide_and_features(self._win_bufs, self._win_start, self._wins.shape[2], self._out,
+            slide = F.slide_and_features if self._kernel_job is None else F.slide_and_features_each
+            start = slide(self._win_bufs, self._win_start, self._wins.shape[2], self._out,
                                          self._feat_cols, *self._feat_args, self._feat_out,
                                          F.feature_group(self.num_envs, self.threads))
             self._win_start = start
