@@ -19,7 +19,8 @@ checkout of the package (``git worktree add /tmp/old <rev>``) in alternating pro
 
 ``--dispatchers N`` instead runs one cold probe that records numba's ``numba:compile``
 events and prints the N compiled functions that cost the most CPU time (exclusive of the
-callees compiled meanwhile) with their number of specialisations.
+callees compiled meanwhile) with their number of specialisations (those the probe's
+process compiles itself; not the background process's).
 """
 from __future__ import annotations
 

@@ -10,7 +10,9 @@ finishes the step with the core's array forms, the code a single env runs as a b
 one. The per-env results are bit for bit those of ``num_envs`` separate ``LarynxEnv``s
 with the same seeds and actions. The vector env uses the sub-envs' public interface only
 (:meth:`~larynx_env.envs.LarynxEnv.prepare_step`, :meth:`~larynx_env.envs.LarynxEnv.finish_step`,
-:meth:`~larynx_env.envs.LarynxEnv.bind_window`, ``episode``, ...).
+:meth:`~larynx_env.envs.LarynxEnv.bind_window`, ``episode``, ...). On an empty numba
+cache the batched kernels are compiled in a background process while the steps run env by
+env on the single-env kernels, with the same results (:mod:`larynx_env.vector.precompile`).
 """
 from __future__ import annotations
 
