@@ -12,6 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+# The suite tests the batched kernels themselves: no background compilation of them on a
+# cold numba cache (larynx_env.vector.precompile), which would step vector envs env by env
+# on the single-env kernels until it ends; tests/test_precompile.py turns it on to test it.
+os.environ.setdefault("LARYNX_ENV_BACKGROUND_COMPILE", "0")
+
 #: the repository root (the worktree the tests run from)
 REPO = Path(__file__).resolve().parents[1]
 #: the command-line scripts

@@ -103,6 +103,7 @@ _SOURCE = textwrap.dedent("""
 
 
 def _module(tmp_path, monkeypatch, name):
+    monkeypatch.setenv(precompile.ENV_VAR, "1")       # conftest turns it off for the suite
     (tmp_path / f"{name}.py").write_text(_SOURCE)
     monkeypatch.syspath_prepend(str(tmp_path))
     return importlib.import_module(name)
@@ -169,7 +170,7 @@ _PARENT = textwrap.dedent("""
 def test_child_ends_with_its_parent(tmp_path):
     """A parent that exits, or is killed, leaves no child behind."""
     (tmp_path / "pc_parent_mod.py").write_text(_SOURCE)
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), **{precompile.ENV_VAR: "1"})
     for sleep in (False, True):
         p = subprocess.Popen([sys.executable, "-c", _PARENT.format(path=str(tmp_path), sleep=sleep)],
                              stdout=subprocess.PIPE, text=True, env=env)
