@@ -74,6 +74,9 @@ class Episodes:
         self.error_names = tuple(error_names)
         self.features = tuple(features)
         names = self.value_names + self.target_names + self.error_names
+        # (name, column) of the targets and error entries in score's targets
+        self._info_target_names = self.target_names + self.error_names
+        self._target_columns = tuple(enumerate(self._info_target_names))
         obs_names = tuple(f.name for f in self.features)
         cols = [names.index(k) for k in obs_names]
         # the observation's columns of [values, targets, errors] (None: all of them, in order)
@@ -86,6 +89,7 @@ class Episodes:
                       "values": np.zeros((n, len(self.value_names))), "version": np.zeros(n, dtype=np.int64)}
         for k in self._ARRAYS:
             setattr(self, k, arrays[k])
+        self._readout = F.Readout(self.values, self.value_index)
 
     @classmethod
     def for_env(cls, env, n: int = 1) -> "Episodes":
@@ -120,28 +124,25 @@ class Episodes:
 
         ``a`` is float64[m, n_act] (clipped; absolute: activations and the lung-pressure
         fraction of ``[ps_min, ps_max]``, delta: changes in [-1, 1] of at most ``max_delta``).
-        Writes :attr:`act` and :attr:`ps` and returns ``(old_act, old_ps, new_act, new_ps)``
-        (arrays of their own, m rows).
+        Writes :attr:`act` and :attr:`ps` and returns the new ``(act, ps)`` of the envs
+        ``rows`` (m rows; views of :attr:`act` and :attr:`ps` when ``rows`` is a slice).
         """
         cfg = self.cfg
         k = self.act.shape[1]
-        m = a.shape[0]
-        old_act = self.act[rows].copy()
-        old_ps = self.ps[rows].copy()
         if cfg.action_mode == "absolute":
-            new_act = a[:, :k].copy()
-            new_ps = (cfg.ps_min + a[:, k] * (cfg.ps_max - cfg.ps_min) if task.controls_breathing
-                      else np.full(m, float(task.lung_pressure())))
+            self.act[rows] = a[:, :k]
+            if task.controls_breathing:
+                self.ps[rows] = cfg.ps_min + a[:, k] * (cfg.ps_max - cfg.ps_min)
+            else:
+                self.ps[rows] = float(task.lung_pressure())
         else:
-            new_act = np.clip(old_act + cfg.max_delta * a[:, :k], 0.0, 1.0)
+            self.act[rows] = np.clip(self.act[rows] + cfg.max_delta * a[:, :k], 0.0, 1.0)
             if task.controls_breathing:
                 span = cfg.ps_max - cfg.ps_min
-                new_ps = np.clip(old_ps + cfg.max_delta * span * a[:, k], cfg.ps_min, cfg.ps_max)
+                self.ps[rows] = np.clip(self.ps[rows] + cfg.max_delta * span * a[:, k], cfg.ps_min, cfg.ps_max)
             else:
-                new_ps = np.full(m, float(task.lung_pressure()))
-        self.act[rows] = new_act
-        self.ps[rows] = new_ps
-        return old_act, old_ps, new_act, new_ps
+                self.ps[rows] = float(task.lung_pressure())
+        return self.act[rows], self.ps[rows]
 
     def set_values(self, values, rows=slice(None)) -> None:
         """Store the features of the envs ``rows`` (float64[m, len(value_names)])."""
@@ -150,7 +151,7 @@ class Episodes:
 
     def readout(self) -> F.Readout:
         """What the task reads of the last step: :attr:`values` by name."""
-        return F.Readout(self.values, self.value_index)
+        return self._readout
 
     def score(self, task, targets: np.ndarray, action: np.ndarray, lung_pressure: np.ndarray):
         """The task's view of the last step of every env.
@@ -162,14 +163,14 @@ class Episodes:
         float64[n]), the reward (float64[n]) and the success flags (bool[n]).
         """
         n = self.n
-        readout = self.readout()
+        readout = self._readout
         if self.error_names:
             err = task.error_values(readout, {k: targets[:, j] for j, k in enumerate(self.target_names)})
             targets = np.concatenate((targets, np.stack([err[k] for k in self.error_names], axis=1)), axis=1)
-        by_name = {k: targets[:, j] for j, k in enumerate(self.target_names + self.error_names)}
+        by_name = {k: targets[:, j] for j, k in self._target_columns}
         terms = task.terms(readout, by_name, action, lung_pressure)
-        reward = np.broadcast_to(np.asarray(task.reward(terms), dtype=np.float64), (n,))
-        success = np.broadcast_to(np.asarray(task.success(readout, by_name), dtype=np.bool_), (n,))
+        reward = _batch(task.reward(terms), np.float64, n)
+        success = _batch(task.success(readout, by_name), np.bool_, n)
         return targets, terms, reward, success
 
     def observation(self, targets: np.ndarray) -> np.ndarray:
@@ -179,14 +180,15 @@ class Episodes:
         vt = np.concatenate((self.values, targets), axis=1)
         if self.obs_columns is not None:
             vt = vt[:, self.obs_columns]
-        obs = np.where(np.isfinite(vt), vt, 0.0)
-        return np.minimum(np.maximum(obs, self.low), self.high)
+        if not np.isfinite(vt).all():
+            vt = np.where(np.isfinite(vt), vt, 0.0)
+        return np.minimum(np.maximum(vt, self.low), self.high)
 
     def infos(self, targets: np.ndarray, times: np.ndarray, terms, clipped, success, task) -> list:
         """Each env's info dict: the unclipped features, targets and error entries, ``time``,
         ``reward_terms`` (``terms``; None: every term 0, as at a reset), ``action_clipped``,
         ``action_clipped_total`` and ``success``."""
-        tnames = self.target_names + self.error_names
+        tnames = self._info_target_names
         rows, trows = self.values.tolist(), targets.tolist()
         totals = self.clipped_total.tolist()
         out = []
@@ -201,3 +203,11 @@ class Episodes:
             info["success"] = bool(success[i])
             out.append(info)
         return out
+
+
+def _batch(x, dtype, n: int) -> np.ndarray:
+    """``x`` as an array of ``dtype`` over ``n`` envs: ``x`` itself when it is one, else ``x``
+    broadcast (a scalar: the same value for every env)."""
+    if type(x) is np.ndarray and x.dtype == dtype and x.shape == (n,):
+        return x
+    return np.broadcast_to(np.asarray(x, dtype=dtype), (n,))

@@ -138,7 +138,7 @@ from ..presets import get_lesion, lesion_id
 from ..simulator import SimulationError, Simulator, onset_ramp
 from . import features as F
 from .config import EnvConfig, control_samples
-from .episode import PHASES, Episodes
+from .episode import PHASES, RUNNING, Episodes
 from .tasks import TASKS, make_task
 from .tasks.base import Task, TaskContext
 
@@ -299,6 +299,7 @@ class LarynxEnv(gym.Env):
         self.episode = Episodes.for_env(self, 1)
         self._n_physics = len(self.episode.value_names) - self.n_musc - 1
         self._feats_cache = (0, {})
+        self._targets_key, self._targets_row = None, None     # the last targets and their row (_outputs)
         self._act = self._initial_activation()
         self._ps = self.task.lung_pressure()
 
@@ -428,21 +429,25 @@ class LarynxEnv(gym.Env):
                 physics = F.posture_features(self.sim.state, self.x02_rest)
             phys = [physics[k] for k in self.episode.value_names[:self._n_physics]]
         ep = self.episode
-        v = ep.values[0]
-        v[:self._n_physics] = phys
-        v[self._n_physics:-1] = ep.act[0]
-        v[-1] = ep.ps[0] * 1e-3
-        ep.version[0] += 1
+        np.concatenate((phys, ep.act[0], ep.ps * 1e-3), out=ep.values[0])
+        ep.version[0] = ep.version.item() + 1
 
-    def _outputs(self, targets: dict, clipped: int, rewarded: bool):
+    def _outputs(self, targets: dict, clipped: int, rewarded: bool, time: float | None = None):
         """Observation, reward and info of this env's last features and ``targets``, by the
         episode core's array forms (a batch of one); ``rewarded`` False (a reset, a blow-up):
-        reward 0 and every reward term 0 in ``info``."""
+        reward 0 and every reward term 0 in ``info``; ``time`` the episode time (default
+        :attr:`time`)."""
         ep = self.episode
-        tv = np.array([[targets[k] for k in ep.target_names]], dtype=np.float64).reshape(1, -1)
-        tv, terms, reward, success = ep.score(self.task, tv, self._task_activation()[None, :], ep.ps)
+        values = [targets[k] for k in ep.target_names]
+        if values != self._targets_key:              # (constant targets: the same row all episode)
+            self._targets_key, self._targets_row = values, np.array([values], dtype=np.float64)
+        tv = self._targets_row
+        act = ep.act if not self.bilateral or getattr(self.task, "bilateral", False) else \
+            self._task_activation()[None, :]
+        tv, terms, reward, success = ep.score(self.task, tv, act, ep.ps)
         obs = ep.observation(tv)[0].astype(np.float32)
-        info = ep.infos(tv, (self.time,), terms if rewarded else None, (clipped,), success, self.task)[0]
+        info = ep.infos(tv, (self.time if time is None else time,), terms if rewarded else None, (clipped,),
+                        success, self.task)[0]
         if self.bilateral:
             les = self._lesion
             a = self._effective(self._act)
@@ -596,20 +601,25 @@ class LarynxEnv(gym.Env):
         clipped action entries. The first half of :meth:`step` (a vector env runs the
         kernel in between, then :meth:`finish_step`).
         """
-        self.check_can_step()
-        a, clipped = self.parse_action(action)
         ep = self.episode
-        ep.clipped_total[0] += clipped
-        old, old_ps, new, new_ps = ep.command(a[None, :], self.task)
-        old_act, new_act, old_ps, new_ps = old[0], new[0], float(old_ps[0]), float(new_ps[0])
+        if ep.phase[0] != RUNNING:
+            self.check_can_step()
+        a, clipped = self.parse_action(action)
+        if clipped:
+            ep.clipped_total[0] += clipped
         n = self.n_sub
         if self.cfg.interpolation == "ramp":
+            old_act, old_ps = ep.act[0].copy(), float(ep.ps[0])
+            new, new_ps = ep.command(a[None, :], self.task)
+            new_act, new_ps = new[0], float(new_ps[0])
             frac = (np.arange(1, n + 1) / n)[:, None]
             rows = old_act[None, :] + frac * (new_act - old_act)[None, :]
             pl = old_ps + frac[:, 0] * (new_ps - old_ps)
         else:
-            rows = new_act[None, :]
-            pl = np.full(n, new_ps)
+            ep.command(a[None, :], self.task)
+            rows = ep.act                                   # (1, n_musc): the core's row
+            pl = np.empty(n)
+            pl.fill(ep.ps.item())
         if self._lesion is not None:
             rows = self._lesion.apply(rows)
         if self.task.phonation:
@@ -700,8 +710,11 @@ class LarynxEnv(gym.Env):
         second half of :meth:`step`): ``clipped`` action entries clipped, ``error`` the
         step's :class:`larynx_env.SimulationError` or None, ``physics`` the physics features
         (a dict) if computed already, else None (computed from the window or the state)."""
-        self._t += 1
-        targets = self.task.current_targets(self.time)
+        ep = self.episode
+        steps = ep.t.item() + 1
+        ep.t[0] = steps
+        time = steps * self.dt
+        targets = self.task.current_targets(time)
         if error is not None:
             # keep the last finite observation; end the episode
             obs, _, info = self._outputs(targets, clipped, rewarded=False)
@@ -712,11 +725,11 @@ class LarynxEnv(gym.Env):
             self._phase = "ended"
             return obs, 0.0, True, False, info
         self._set_features(physics)
-        obs, reward, info = self._outputs(targets, clipped, rewarded=True)
-        truncated = self.max_steps is not None and self._t >= self.max_steps
+        obs, reward, info = self._outputs(targets, clipped, rewarded=True, time=time)
+        truncated = self.max_steps is not None and steps >= self.max_steps
         if truncated:
             self._phase = "ended"
-        return obs, reward, False, bool(truncated), info
+        return obs, reward, False, truncated, info
 
     def step(self, action):
         rows, pl, clipped = self.prepare_step(action)

@@ -16,6 +16,7 @@ from numba import njit
 
 SIGMOIDS = ("gaussian", "linear", "quadratic", "long_tail", "reciprocal")
 _SIGMOID_CODES = {k: i for i, k in enumerate(SIGMOIDS)}
+_FLOAT64 = np.dtype(np.float64)
 
 
 @njit(cache=True, error_model="numpy")
@@ -46,7 +47,6 @@ def _tolerance_loop(x, lo, hi, margin, kind, value_at_1, out):
                 out[i] = 1.0 / (s * s + 1.0)
             else:                                            # reciprocal
                 out[i] = 1.0 / (abs(d) * (1.0 / value_at_1 - 1.0) + 1.0)
-    return out
 
 
 def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussian",
@@ -77,13 +77,23 @@ def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussia
         raise ValueError(f"bounds: lower bound {lo} exceeds upper bound {hi}")
     if margin < 0:
         raise ValueError(f"margin: must be >= 0, got {margin}")
-    if sigmoid not in _SIGMOID_CODES:
+    kind = _SIGMOID_CODES.get(sigmoid)
+    if kind is None:
         raise ValueError(f"sigmoid: unknown {sigmoid!r}; valid: {', '.join(SIGMOIDS)}")
+    if _is_vector(x):                        # the common case: float64[n], contiguous
+        out = np.empty(x.shape[0])
+        _tolerance_loop(x, float(lo), float(hi), float(margin), kind, float(value_at_margin), out)
+        return out
     a = np.asarray(x, dtype=np.float64)
     flat = np.ascontiguousarray(a.reshape(-1))
-    out = _tolerance_loop(flat, float(lo), float(hi), float(margin), _SIGMOID_CODES[sigmoid],
-                          float(value_at_margin), np.empty(flat.shape[0]))
+    out = np.empty(flat.shape[0])
+    _tolerance_loop(flat, float(lo), float(hi), float(margin), kind, float(value_at_margin), out)
     return float(out[0]) if a.ndim == 0 else out.reshape(a.shape)
+
+
+def _is_vector(x) -> bool:
+    """Whether ``x`` is a C-contiguous 1-D float64 array (what the compiled loops take as is)."""
+    return type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 1 and x.flags.c_contiguous
 
 
 @njit(cache=True, error_model="numpy")
@@ -93,7 +103,6 @@ def _semitones_loop(f, f_ref, out):
             out[i] = -48.0
         else:
             out[i] = 12.0 * math.log2(f[i] / f_ref[i])
-    return out
 
 
 def semitones(f, f_ref):
@@ -102,8 +111,14 @@ def semitones(f, f_ref):
 
     A scalar pair gives a Python float, arrays (broadcast together) a float64 array.
     """
-    f, f_ref = np.broadcast_arrays(np.asarray(f, dtype=np.float64), np.asarray(f_ref, dtype=np.float64))
-    a = np.ascontiguousarray(f.reshape(-1))
-    b = np.ascontiguousarray(f_ref.reshape(-1))
-    out = _semitones_loop(a, b, np.empty(a.shape[0]))
+    if _is_vector(f) and _is_vector(f_ref) and f.shape == f_ref.shape:     # the common case
+        out = np.empty(f.shape[0])
+        _semitones_loop(f, f_ref, out)
+        return out
+    f = np.asarray(f, dtype=np.float64)
+    f_ref = np.asarray(f_ref, dtype=np.float64)
+    if f.shape != f_ref.shape:
+        f, f_ref = np.broadcast_arrays(f, f_ref)
+    out = np.empty(f.size)
+    _semitones_loop(np.ascontiguousarray(f.reshape(-1)), np.ascontiguousarray(f_ref.reshape(-1)), out)
     return float(out[0]) if f.ndim == 0 else out.reshape(f.shape)

@@ -676,7 +676,7 @@ class LarynxVectorEnv(VectorEnv):
                 a = np.clip(a, lo, hi)
             a = e0.command_units(a)
             sel = slice(None) if idx.size == B else idx        # every env active: no fancy indexing
-            _, _, new_act, new_ps = self.core.command(a, e0.task, sel)     # (the sub-envs' rows)
+            new_act, new_ps = self.core.command(a, e0.task, sel)           # (the sub-envs' rows)
             self._act[sel, 0] = new_act
             self._pl[sel] = new_ps[:, None]
             k0 = self._states[sel, L.N_SAMPLE] + 1

@@ -11,6 +11,9 @@ from ..rewards import semitones
 from .common import check_activation, check_number
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 @dataclass(frozen=True)
 class ErrorFeature:
     """A signed-error observation entry of a target (task option ``error_features``).
@@ -301,9 +304,14 @@ class Task:
 
     def reward(self, terms: dict) -> np.ndarray:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
+        w = self.weights
         r = 0
+        if all(type(v) is np.ndarray and v.shape == (1,) and v.dtype is _FLOAT64 for v in terms.values()):
+            for k, v in terms.items():       # one env: the same arithmetic on its float
+                r = r + w[k] * v.item()
+            return np.array([r], dtype=np.float64)
         for k, v in terms.items():
-            r = r + self.weights[k] * v
+            r = r + w[k] * v
         return np.asarray(r, dtype=np.float64)
 
     def success(self, readout, targets) -> np.ndarray:

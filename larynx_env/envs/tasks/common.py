@@ -33,10 +33,14 @@ def effort(action) -> np.ndarray:
     """Mean squared activation of the first five muscles of each row of ``action``
     (float64[n, >= 5]), in [0, 1]: float64[n], summed in muscle order."""
     a = np.asarray(action, dtype=np.float64)
-    s = 0.0
-    for j in range(5):
-        s = s + a[:, j] * a[:, j]
-    return s / 5.0
+    if a.shape[0] == 1:              # one env: the same arithmetic on its five floats
+        return np.array([_mean_square(*a[0, :5].tolist())])
+    return _mean_square(*a[:, :5].T)
+
+
+def _mean_square(a0, a1, a2, a3, a4):
+    """(a0² + a1² + a2² + a3² + a4²) / 5, summed left to right (floats or arrays alike)."""
+    return ((((a0 * a0 + a1 * a1) + a2 * a2) + a3 * a3) + a4 * a4) / 5.0
 
 
 def clip01(x) -> np.ndarray:
