@@ -149,16 +149,17 @@ class VoicingGestureTask(Task):
                 "time_to_switch": float(min(cap, self._edges[k + 1] - t))}
 
     @staticmethod
-    def is_voiced(readout) -> np.ndarray:
-        """The voicing decision of each env: f0 > 0 and voicing >= 0.5."""
-        return (readout["f0"] > 0.0) & (readout["voicing"] >= 0.5)
+    def is_voiced(readout, f0_on=None) -> np.ndarray:
+        """The voicing decision of each env: f0 > 0 (``f0_on``, if known already) and voicing >= 0.5."""
+        return (readout["f0"] > 0.0 if f0_on is None else f0_on) & (readout["voicing"] >= 0.5)
 
     def terms(self, readout, targets, action, lung_pressure):
         voiced = targets["target_voiced"] > 0.5
-        strength = np.where(readout["f0"] > 0, readout["voicing"], 0.0)   # 0 when unvoiced
+        f0_on = readout["f0"] > 0.0
+        strength = np.where(f0_on, readout["voicing"], 0.0)   # 0 when unvoiced
         match = np.where(voiced, strength, tolerance(strength, (0.0, 0.3), 0.4))
         abd = np.where(voiced, 0.0, tolerance(-readout["ag_min"], (-1e9, -5.0), 5.0))
-        decision = self.success(readout, targets).astype(np.float64)    # the voicing decision is right
+        decision = (self.is_voiced(readout, f0_on) == voiced).astype(np.float64)   # the decision is right
         return {"voicing_match": match, "abduction": abd, "effort": effort(action), "voicing_decision": decision}
 
     def success(self, readout, targets):
