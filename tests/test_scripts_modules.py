@@ -126,3 +126,20 @@ def test_measure_takes_each_runners_best_round():
             return next(self.rates)
     best = R.measure({"a": Fake([1.0, 3.0, 2.0]), "b": Fake([5.0, 4.0, 6.0])}, 0.3)
     assert best == {"a": 3.0, "b": 6.0}
+
+
+def test_measure_and_rate_on_cpu_time(monkeypatch):
+    """``--cpu-time``: each runner is asked for CPU-time rates; :func:`rate` then reads the
+    process's CPU clock, not the wall clock."""
+    asked = []
+
+    class Fake:
+        def run(self, seconds, cpu=False):
+            asked.append((seconds, cpu))
+            return 1.0
+    assert R.measure({"a": Fake()}, 0.4, repeats=2, cpu=True) == {"a": 1.0}
+    assert asked == [(0.2, True), (0.2, True)]
+    clock = iter(range(100))
+    monkeypatch.setattr(R.time, "process_time", lambda: next(clock))
+    monkeypatch.setattr(R.time, "perf_counter", lambda: 1 / 0)      # must not be read
+    assert R.rate(lambda: None, 5.0, 2, cpu=True) == 2.0             # 5 calls, 5 CPU-s, 2 steps each

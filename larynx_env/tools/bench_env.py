@@ -29,9 +29,11 @@ finish (targets, rewards, observations, infos), the rest, and the steps that res
 (``larynx_env.vector.profile.step_parts``, wall-clock timers around each part).
 
 Every mode runs in a process of its own (no mode's objects, garbage collections or
-threads slow another's). Each configuration is measured in 3 rounds in which the single
-env and every mode run for ``--seconds / 3`` in turn; a mode's number is its best run,
-the single env's its best run over all rounds (a noisy machine slows all modes alike). Also the single env's reset time after the first (the cached warm-up). Prints a table
+threads slow another's). Each configuration is measured in ``--rounds`` (3) rounds in which
+the single env and every mode run for ``--seconds / rounds`` in turn; a mode's number is its
+best run, the single env's its best run over all rounds (a noisy machine slows all modes
+alike); per second of wall-clock time, or with ``--cpu-time`` of each mode process's CPU
+time (steadier on a loaded machine; all of a process's threads count). Also the single env's reset time after the first (the cached warm-up). Prints a table
 with the ratio of each mode to ``single``; ``--json F`` writes
 ``{"rows": [{"mode", "num_envs", "steps_per_s", "ratio_to_single"}], "reset_ms": ...}``.
 
@@ -61,6 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--modes", default=",".join(MODES), help=f"comma-separated subset of {MODES}")
     p.add_argument("--seconds", type=float, default=3.0, help="measuring time per configuration (3 runs)")
     p.add_argument("--json", help="write the numbers as JSON")
+    p.add_argument("--cpu-time", action="store_true",
+                   help="env-steps per second of CPU time of each mode's process (all its threads) instead of "
+                        "wall-clock time: steadier on a loaded machine")
+    p.add_argument("--rounds", type=int, default=3, help="interleaved rounds of each configuration (best counts)")
     p.add_argument("--baseline", type=Path, default=None,
                    help="another checkout of the package (e.g. the previous release) to run side by side")
     p.add_argument("--baseline-modes", default="single,native-1t,native-2t",
@@ -170,7 +176,7 @@ def _modes(p, args) -> int:
         for mode in old_modes:
             if mode != "single":
                 runners[f"{mode}@old"] = ModeProcess(mode, args.env, n, root=args.baseline)
-        best = measure(runners, args.seconds)
+        best = measure(runners, args.seconds, repeats=args.rounds, cpu=args.cpu_time)
         for k, r in runners.items():
             if k not in ("single", "single@old"):
                 r.close()
@@ -196,7 +202,8 @@ def _modes(p, args) -> int:
         r["ratio_to_single"] = round(r["steps_per_s"] / single, 3)
     rows.sort(key=lambda r: (r["num_envs"], modes.index(r["mode"])))
 
-    print(f"\n{args.env}: env-steps per second (random actions, 10 ms steps)")
+    clock = "CPU" if args.cpu_time else "wall-clock"
+    print(f"\n{args.env}: env-steps per {clock} second (random actions, 10 ms steps)")
     print(f"single-env reset after the first: {reset_ms:.2f} ms")
     head = f"{'num_envs':>8} " + " ".join(f"{m:>17}" for m in modes)
     print(head)

@@ -33,14 +33,17 @@ REPEATS = 3
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def rate(step, seconds: float, per_call: int) -> float:
-    """env-steps per second of repeated ``step()`` calls over about ``seconds`` (at least 5 calls)."""
+def rate(step, seconds: float, per_call: int, cpu: bool = False) -> float:
+    """env-steps per second of repeated ``step()`` calls over about ``seconds`` (at least 5
+    calls): per second of wall-clock time, or with ``cpu`` of the process's CPU time (all
+    its threads; time spent descheduled on a loaded machine does not count)."""
+    clock = time.process_time if cpu else time.perf_counter
     n = 0
-    t0 = time.perf_counter()
+    t0 = clock()
     while True:
         step()
         n += 1
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         if dt >= seconds and n >= 5:
             return n * per_call / dt
 
@@ -209,7 +212,7 @@ def serve(fd: int, mode: str, env_id: str, n: int, seed: int) -> None:
         if msg[0] == "run":
             if hasattr(runner, "activate"):
                 runner.activate()
-            conn.send(rate(runner.step, msg[1], runner.per_call))
+            conn.send(rate(runner.step, msg[1], runner.per_call, cpu=len(msg) > 2 and msg[2] == "cpu"))
         elif msg[0] == "reset_ms":
             conn.send(runner.reset_ms())
         else:
@@ -253,9 +256,9 @@ class ModeProcess:
             self.proc.wait(timeout=30)
             raise RuntimeError(f"{mode}: its benchmark process failed (traceback above)")
 
-    def run(self, seconds: float) -> float:
-        """The mode's env-steps/s over about ``seconds``."""
-        self.conn.send(("run", seconds))
+    def run(self, seconds: float, cpu: bool = False) -> float:
+        """The mode's env-steps/s over about ``seconds`` (of CPU time with ``cpu``: :func:`rate`)."""
+        self.conn.send(("run", seconds, "cpu") if cpu else ("run", seconds))
         return self.conn.recv()
 
     def call(self, what: str):
@@ -269,13 +272,14 @@ class ModeProcess:
         self.proc.wait(timeout=30)
 
 
-def measure(runners: dict, seconds: float, repeats: int = REPEATS) -> dict:
+def measure(runners: dict, seconds: float, repeats: int = REPEATS, cpu: bool = False) -> dict:
     """Best env-steps/s of each runner over ``repeats`` rounds in which every runner runs
-    for ``seconds / repeats`` in turn (so a slow spell of the machine hits all alike)."""
+    for ``seconds / repeats`` in turn (so a slow spell of the machine hits all alike); per
+    second of CPU time with ``cpu`` (:func:`rate`)."""
     best = {k: 0.0 for k in runners}
     for _ in range(repeats):
         for k, r in runners.items():
-            best[k] = max(best[k], r.run(seconds / repeats))
+            best[k] = max(best[k], r.run(seconds / repeats, cpu=True) if cpu else r.run(seconds / repeats))
     return best
 
 
