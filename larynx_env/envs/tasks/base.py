@@ -82,7 +82,8 @@ def error_values(e: ErrorFeature, measured, target) -> np.ndarray:
         v = np.where(measured > 0.0, measured - target, lo)
     else:
         v = measured - target
-    v = np.where(np.isfinite(v), v, lo)
+    if not np.isfinite(v).all():
+        v = np.where(np.isfinite(v), v, lo)
     v = np.minimum(np.maximum(v, lo), hi)
     if e.knee > 0.0:      # math.log1p per entry, not np.log1p (its SIMD form may round differently)
         v = np.array([_compress(float(x), e.knee) for x in v.ravel()], dtype=np.float64).reshape(v.shape)

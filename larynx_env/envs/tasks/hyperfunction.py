@@ -96,6 +96,7 @@ class HyperfunctionTask(PitchLoudnessTask):
     def __init__(self, **options):
         super().__init__(**options)
         self._curve = None
+        self._needed = None          # (curve, targets key, pressure_needed) of the last call
 
     def validate(self):
         super().validate()
@@ -117,7 +118,14 @@ class HyperfunctionTask(PitchLoudnessTask):
         if self._curve is None:
             return np.zeros_like(np.asarray(target_spl, dtype=np.float64))
         ps, spl = self._curve
-        return np.interp(target_spl, spl, ps)
+        if type(target_spl) is not np.ndarray:
+            return np.interp(target_spl, spl, ps)
+        # the targets are constant over an episode: the last interpolation while they are unchanged
+        key = (target_spl.dtype, target_spl.shape, target_spl.tobytes())
+        last = self._needed
+        if last is None or last[0] is not self._curve or last[1] != key:
+            last = self._needed = (self._curve, key, np.interp(target_spl, spl, ps))
+        return last[2].copy()
 
     def penalties(self, readout, action, lung_pressure, targets) -> dict:
         """The penalty terms, in [0, 1] (arrays over envs; arguments as :meth:`terms`)."""
