@@ -11,6 +11,9 @@ from ..rewards import semitones
 from .common import check_activation, check_number
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 @dataclass(frozen=True)
 class ErrorFeature:
     """A signed-error observation entry of a target (task option ``error_features``).
@@ -79,7 +82,8 @@ def error_values(e: ErrorFeature, measured, target) -> np.ndarray:
         v = np.where(measured > 0.0, measured - target, lo)
     else:
         v = measured - target
-    v = np.where(np.isfinite(v), v, lo)
+    if not np.isfinite(v).all():
+        v = np.where(np.isfinite(v), v, lo)
     v = np.minimum(np.maximum(v, lo), hi)
     if e.knee > 0.0:      # math.log1p per entry, not np.log1p (its SIMD form may round differently)
         v = np.array([_compress(float(x), e.knee) for x in v.ravel()], dtype=np.float64).reshape(v.shape)
@@ -301,9 +305,14 @@ class Task:
 
     def reward(self, terms: dict) -> np.ndarray:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
+        w = self.weights
         r = 0
+        if all(type(v) is np.ndarray and v.shape == (1,) and v.dtype is _FLOAT64 for v in terms.values()):
+            for k, v in terms.items():       # one env: the same arithmetic on its float
+                r = r + w[k] * v.item()
+            return np.array([r], dtype=np.float64)
         for k, v in terms.items():
-            r = r + self.weights[k] * v
+            r = r + w[k] * v
         return np.asarray(r, dtype=np.float64)
 
     def success(self, readout, targets) -> np.ndarray:
