@@ -60,6 +60,56 @@ N_OUT = 16
 PO_STRAIN, PO_X02, PO_Y02, PO_XI, PO_PSI, PO_THETA, PO_APGO, PO_EPS_T, PO_EPS_R = range(9)
 N_POSTURE_OUT = 9
 
+# --- the batched kernel's lane arrays (larynx_env.vector.kernel) ---------------------------
+# A lane group of up to LANES envs keeps what its envs step together in flat env-minor
+# arrays: entry ``row`` of lane (env) ``e`` at ``row * LANES + e``, so that a loop over the
+# lanes reads unit-stride rows at constant offsets of each other (vector registers).
+#: envs per lane group
+LANES = 8
+
+# the glottis array (one sample's TBCM, flow and noise of every lane: vector.kernel._glottis_lanes)
+GL_XU, GL_VU, GL_XL, GL_VL, GL_XB, GL_VB = 0, 1, 2, 3, 4, 5                  # mass states (T13)
+GL_X01, GL_X02, GL_LG, GL_TU, GL_TL, GL_KU, GL_KL, GL_KC, GL_KB = 6, 7, 8, 9, 10, 11, 12, 13, 14   # body cover
+GL_APGO = 15
+# tbcm_coefficients, in their order: damping roots (T8), 1/masses (T12), t = T_l + T_u,
+# T_l / t, 1/T_u, 1/T_l, 1/A_e (T10), 1/max(0, x02), 1/max(0, x01) (T2)
+GL_SQ_U, GL_SQ_L, GL_C_B, GL_INV_MU, GL_INV_ML, GL_INV_MB = 16, 17, 18, 19, 20, 21
+GL_T, GL_TL_T, GL_INV_TU, GL_INV_TL, GL_C_INV_AE, GL_INV_SU, GL_INV_SL = 22, 23, 24, 25, 26, 27, 28
+# cover-mass geometry of the current state (T1-T3: tbcm.geometry_pre, in its order)
+GL_DU, GL_DL, GL_AU, GL_AL, GL_AREA_U, GL_AREA_L = 29, 30, 31, 32, 33, 34
+GL_GM, GL_INV_AE, GL_INV_AS = 35, 36, 37              # viscous flow term, 1/A_e, 1/A* (F3-F6)
+GL_NZ1, GL_NZ2, GL_NZW, GL_USE = 38, 39, 40, 41      # noise filter memory (N3), noise on (1.0)
+GL_PS, GL_PE, GL_PSP, GL_PEM, GL_W = 42, 43, 44, 45, 46    # this sample's inputs: P_s, P_e, p_s+, p_e-, draw
+GL_U, GL_UG, GL_AG, GL_AM, GL_PCOL = 47, 48, 49, 50, 51    # this sample's outputs
+GL_ROWS = 52
+#: the rows of tbcm_coefficients and of the cover geometry
+GL_COEFS = (GL_SQ_U, GL_SQ_L, GL_C_B, GL_INV_MU, GL_INV_ML, GL_INV_MB, GL_T, GL_TL_T, GL_INV_TU, GL_INV_TL,
+            GL_C_INV_AE, GL_INV_SU, GL_INV_SL)
+GL_GEO = (GL_DU, GL_DL, GL_AU, GL_AL, GL_AREA_U, GL_AREA_L)
+#: the rows of the mass states and the state entries they hold
+GL_MASS = (GL_XU, GL_VU, GL_XL, GL_VL, GL_XB, GL_VB)
+GL_MASS_STATE = (XU, VU, XL, VL, XB, VB)
+#: the rows carried from sample to sample, and their state entries
+GL_CARRY = GL_MASS + (GL_NZ1, GL_NZ2, GL_NZW, GL_U, GL_PCOL, GL_AM)
+GL_CARRY_STATE = GL_MASS_STATE + (NZ_U1, NZ_U2, NZ_W1, U_LAST, P_COL, AM_LAST)
+#: the rows of the body-cover parameters (set at posture steps), and their state entries
+GL_BODY = (GL_X01, GL_X02, GL_LG, GL_TU, GL_TL, GL_KU, GL_KL, GL_KC, GL_KB, GL_APGO)
+GL_BODY_STATE = (X01, X02, LG, TU, TL, KU, KL, KC, KB, A_PGO)
+
+# the posture array (a posture step of every lane: vector.kernel._posture_lanes): rows
+# 0 .. A_TA are the posture and body-cover entries of the state (rows = state indices),
+# then the activations (LCA, IA, PCA, CT, TA), the tissue forces (K9), the CT strain
+# (K11), the rest dimensions (rows PQ_VF + VF_*), A_e, and from PQ_TISSUE on the tissue
+# parameters and the tissue rates (their row tables in vector.kernel: their sizes are the
+# tissue model's)
+PQ_STATE = A_TA + 1
+PQ_ACT = PQ_STATE
+PQ_FX, PQ_FY, PQ_TQ, PQ_FCT, PQ_FVF = PQ_ACT + 5, PQ_ACT + 6, PQ_ACT + 7, PQ_ACT + 8, PQ_ACT + 9
+PQ_EPS_CT = PQ_ACT + 10
+PQ_VF = PQ_EPS_CT + 1
+PQ_AE = PQ_VF + VF_SIZE
+PQ_TISSUE = PQ_AE + 1
+
 # --- names (for error messages) ---------------------------------------------------------
 #: name of each output column, as the :class:`larynx_env.SimulationResult` attribute
 OUT_NAMES = ("ag", "am", "a_pgo", "ug", "ug_clean", "po", "psub", "psup", "xu", "xl", "xb",

@@ -12,6 +12,7 @@ from .physics.bilateral import check_model, is_bilateral, model_parameters, pgo_
 from .physics.kernel import advance, init_state
 from .physics.normal import standard_normal_into
 from .physics.posture_model import posture_advance
+from .physics.record import output_buffer
 from .physics.tissue import N_TISSUE_PARAMS, N_TISSUES, tissue_parameters
 from .variability import VariabilityProcess, variability_levels
 from .validation import activation_vector, check_seed, kernel_array
@@ -252,15 +253,15 @@ class Simulator:
         activation_rows = kernel_array(activation_rows, "activation_rows", ((1, n), 5))
         state, tissue, vf, sub, sup = self.kernel_arrays()
         activation_rows, pl, w = self.kernel_inputs(activation_rows, pl)
-        # column-major buffer: each output signal is contiguous (cheap to slice and analyse)
-        out = np.empty((L.N_OUT, n if record else 0)).T
+        # each output signal contiguous (cheap to slice and analyse), in the kernels' one layout
+        out = output_buffer(n, L.N_OUT, record)
         t0 = self.time
         bad = advance(state, tissue, vf, sub, sup,
                       np.ascontiguousarray(activation_rows, dtype=float),
                       np.ascontiguousarray(pl, dtype=float), w, self.noise, out)
         if bad >= 0:
             raise divergence_error(t0, bad, self.state, out[bad] if record else None)
-        return out
+        return out[:n if record else 0]
 
     def run_posture(self, activation_rows: np.ndarray) -> np.ndarray:
         """Advance only the posture model by ``len(activation_rows)`` posture steps (fs/5).
@@ -337,12 +338,12 @@ class BilateralSimulator(Simulator):
         state, tissue, vf, sub, sup = self.kernel_arrays()
         mp = kernel_array(self.mp, "mp", (K.MP_SIZE,))
         w = standard_normal_into(self.rng, np.empty(n)) if self.noise else np.zeros(n)
-        out = np.empty((K.BI_N_OUT, n if record else 0)).T
+        out = output_buffer(n, K.BI_N_OUT, record)
         t0 = self.time
         bad = K.advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, w, self.noise, mp, out)
         if bad >= 0:
             raise divergence_error(t0, bad, self.state, out[bad] if record else None)
-        return out
+        return out[:n if record else 0]
 
     def run_posture(self, activation_rows: np.ndarray) -> np.ndarray:
         """Advance only the two posture models by ``len(activation_rows)`` steps (fs/5).

@@ -13,7 +13,8 @@ checkout of the package (``git worktree add /tmp/old <rev>``) in alternating pro
 
 ``--dispatchers N`` instead runs one cold probe that records numba's ``numba:compile``
 events and prints the N compiled functions that cost the most CPU time (exclusive of the
-callees compiled meanwhile) with their number of specialisations.
+callees compiled meanwhile) with their number of specialisations and the phase(s) that
+compiled them (the import compiles nothing: the kernels compile on first use).
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ LISTENER = r"""
 import collections, time
 from numba.core import event
 _stack, _excl, _count = [], collections.defaultdict(float), collections.Counter()
+_phase, _phases = ["import"], collections.defaultdict(set)   # the phase running (set by mark())
 class _Compiles(event.Listener):
     def on_start(self, e):
         _stack.append([time.process_time(), 0.0])
@@ -39,6 +41,7 @@ class _Compiles(event.Listener):
         key = f.__module__ + "." + f.__qualname__
         _excl[key] += dt - child
         _count[key] += 1
+        _phases[key].add(_phase[0])
         if _stack:
             _stack[-1][1] += dt
 event.register("numba:compile", _Compiles())
@@ -48,8 +51,11 @@ PROBE = r"""
 import json, time
 w0, c0 = time.perf_counter(), time.process_time()
 marks = {}
+NEXT = {"import": "simulate", "simulate": "env step", "env step": "vector step"}
 def mark(name):
     marks[name] = (time.perf_counter() - w0, time.process_time() - c0)
+    if "_phase" in globals():
+        _phase[0] = NEXT.get(name, "after")
 import numpy as np
 import larynx_env
 mark("import")
@@ -66,7 +72,8 @@ venv.reset(seed=0)
 venv.step(venv.action_space.sample())
 mark("vector step")
 if "_excl" in globals():
-    marks["dispatchers"] = sorted(([k, v, _count[k]] for k, v in _excl.items()), key=lambda r: -r[1])
+    marks["dispatchers"] = sorted(([k, v, _count[k], sorted(_phases[k])] for k, v in _excl.items()),
+                                  key=lambda r: -r[1])
 print(json.dumps(marks))
 """
 
@@ -93,9 +100,13 @@ def main(argv=None) -> int:
         rows = marks.pop("dispatchers")
         print(f"cold start: {marks['vector step'][1]:.1f} s CPU, {sum(r[1] for r in rows):.1f} s of it compiling "
               f"{sum(r[2] for r in rows)} specialisations of {len(rows)} functions")
-        print("| compiled function | CPU s | specialisations |\n|---|---:|---:|")
-        for name, t, n in rows[:args.dispatchers]:
-            print(f"| `{name}` | {t:.2f} | {n} |")
+        phases = ("import", "simulate", "env step", "vector step")
+        print("phase (cumulative CPU s): " + ", ".join(f"{k} {marks[k][1]:.1f}" for k in phases))
+        for ph in phases:
+            print(f"  compiled during {ph}: {sum(r[1] for r in rows if ph in r[3]):.1f} s")
+        print("| compiled function | CPU s | specialisations | first used in |\n|---|---:|---:|---|")
+        for name, t, n, ph in rows[:args.dispatchers]:
+            print(f"| `{name}` | {t:.2f} | {n} | {', '.join(ph)} |")
         return 0
     trees = {"new": Path(__file__).resolve().parents[1]}
     if args.baseline is not None:

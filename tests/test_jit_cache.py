@@ -12,7 +12,7 @@ from conftest import load_module
 def test_package_functions_use_the_package_locators():
     from larynx_env.physics import kernel
     from larynx_env.vector import kernel as vkernel
-    for f in (kernel.advance, vkernel.advance_blocks):
+    for f in (kernel.advance, vkernel.advance_block):      # (advance_blocks is a Python driver)
         loc = f._cache._impl.locator
         assert isinstance(loc, J._PackageStampMixin)
         stamp = loc.get_source_stamp()

@@ -276,7 +276,6 @@ def test_lane_glottis_equals_single_env_functions():
     states (one colliding) and pressures that open and close the glottis."""
     from larynx_env.physics.flow import aspiration_noise, glottal_flow_pre, inverse_reduced_area, viscous_term
     from larynx_env.physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_advance, tbcm_coefficients
-    from larynx_env.vector import kernel as K
     from larynx_env.vector.kernel import LANES, glottis_step, lane_array, load_lane
     venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 3)
     venv.reset(seed=4)
@@ -315,8 +314,8 @@ def test_lane_glottis_equals_single_env_functions():
             u = ug + aspiration_noise(st, ug, w[e]) if use[e] else ug
             lane = h.reshape(-1, LANES)[:, e]
             assert lane[:6].tolist() == [st[L.XU], st[L.VU], st[L.XL], st[L.VL], st[L.XB], st[L.VB]]
-            assert lane[K._U] == u and lane[K._PCOL] == p_col
-            assert [lane[K._NZ1], lane[K._NZ2], lane[K._NZW]] == [st[L.NZ_U1], st[L.NZ_U2], st[L.NZ_W1]]
+            assert lane[L.GL_U] == u and lane[L.GL_PCOL] == p_col
+            assert [lane[L.GL_NZ1], lane[L.GL_NZ2], lane[L.GL_NZW]] == [st[L.NZ_U1], st[L.NZ_U2], st[L.NZ_W1]]
     assert 0 < n_open < 200 * m                            # both open and closed samples
 
 

@@ -25,10 +25,7 @@ from .flow import aspiration_noise, glottal_flow
 from .posture_model import posture_step, update_posture_outputs
 from .record import record_sample
 from .rules import apply_rules
-from .tract import (
-    SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_SHORT, _scatter, boundary_coefficients, soa_half_step_even,
-    soa_half_step_odd, tracts_soa, tracts_soa_store,
-)
+from .tract import SOA_BE, SOA_FE, TC_U0, _scatter, tract_constants, tract_sample, tracts_soa, tracts_soa_store
 from .forces import elastic_forces
 from .tbcm import _intraglottal_pressures
 
@@ -267,7 +264,7 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
     act_l, act_r : float64[n, 5] or [1, 5], activations of the left and right sides.
     pl, noise_w, use_noise : as :func:`larynx_env.physics.kernel.advance`.
     mp : float64[MP_SIZE], model parameters.
-    out : float64[n, BI_N_OUT] or [0, BI_N_OUT].
+    out : float64[n, BI_N_OUT], or fewer rows to skip recording; any strides.
 
     Returns
     -------
@@ -278,7 +275,7 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
         if the state is not all finite at the end of the call.
     """
     n = pl.shape[0]
-    record = out.shape[0] > 0
+    record = out.shape[0] >= n
     hold_l = act_l.shape[0] == 1
     hold_r = act_r.shape[0] == 1
     st_l = state[:S]
@@ -291,25 +288,17 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
     a_s = sub[L.TR_A1]
     lung_half = mp[MP_LUNG_HALF] > 0.0
     tg_flow = mp[MP_TG_FLOW]
-    # both tracts in the struct-of-arrays form of the symmetric kernel (its expressions,
-    # so the values of tract_step and subglottal_step_half_lung bit for bit)
+    # both tracts in the struct-of-arrays form of the symmetric kernel, stepped by its
+    # block (tract_sample: the values of tract_step and subglottal_step_half_lung bit for bit)
     ns = int(sub[L.TR_N])
     nu = int(sup[L.TR_N])
-    hs = ns // 2
-    hu = nu // 2
     w = tracts_soa(f_sub, b_sub, sub, f_sup, b_sup, sup)
-    e_s = hs - 1                               # lanes of the last section pairs
-    u0 = hs                                    # lane of the first supraglottal section pair
-    e_u = hs + hu - 1
-    short = hs + hu <= SOA_SHORT
-    k_s, g_s, lung, _ = boundary_coefficients(sub)
-    k_u, g_u, _, lip = boundary_coefficients(sup)
-    if lung_half:                              # (W5a) with r_s = 1, (W5b')
-        g_s = sub[L.TR_ATT]
-    a_n_s = sub[L.TR_ATT + ns - 1]
-    lung_half_c = sub[L.TR_AN] / (RHO * C_AIR)
-    g1, g2, g3 = sup[L.TR_G1], sup[L.TR_G2], sup[L.TR_G3]
-    l1, l2, l3 = sup[L.TR_L1], sup[L.TR_L2], sup[L.TR_L3]
+    tc = tract_constants(sub, sup, lung_half)
+    u0 = tc[TC_U0]                             # lane of the first supraglottal section pair
+    be_s, be_u = w[SOA_BE], w[SOA_BE + u0]     # incident waves at the glottis (b_1 of each tract)
+    p_sub = be_s + w[SOA_FE]
+    p_sup = be_u + w[SOA_FE + u0]
+    phi1, phi2, po = st_l[L.PHI1], st_l[L.PHI2], st_l[L.PO]
     bad = -1
     for s in range(n):
         k = int(st_l[L.N_SAMPLE]) + 1
@@ -319,9 +308,9 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
             posture_side(st_r, tissue, vf, act_r[0] if hold_r else act_r[s], mp)
             if not (posture_check(st_l) and posture_check(st_r)):
                 bad = s
-        ps_plus = w[SOA_BE]                                                        # (S2'.3)
-        pe_minus = w[SOA_BE + u0]
-        p_col = two_fold_step(st_l, st_r, ps_plus + w[SOA_FE], pe_minus + w[SOA_FE + u0], ae, mp)   # (S2'.4-5)
+        ps_plus = be_s                                                             # (S2'.3)
+        pe_minus = be_u
+        p_col = two_fold_step(st_l, st_r, p_sub, p_sup, ae, mp)                    # (S2'.4-5)
         am = two_fold_area(st_l, st_r)                                             # (S2'.6, T4')
         a_pgo = 0.5 * (st_l[L.A_PGO] + st_r[L.A_PGO])                              # (S2'.7)
         ag = am + a_pgo
@@ -330,31 +319,14 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
         u = ug
         if use_noise:                                                              # (S2'.8)
             u += aspiration_noise(st_l, ug, noise_w[s])
-        # (S2'.9) both tracts: first half-step, W5a-c (W5b' for the aTBCM lung end), second
-        b_end_s = w[SOA_BO + e_s]
-        b_end = w[SOA_BO + e_u]
-        be_s = w[SOA_BE]
-        be_u = w[SOA_BE + u0]
-        soa_half_step_odd(w, short)
-        w[SOA_FE] = k_s * u + g_s * be_s
-        w[SOA_FE + u0] = k_u * u + g_u * be_u
-        if lung_half:
-            w[SOA_BO + e_s] = (pl[s] - lung_half_c * (a_n_s * w[SOA_FO + e_s] - b_end_s)) / 2.0
-        else:
-            w[SOA_BO + e_s] = pl[s] + lung * w[SOA_FO + e_s]
-        w[SOA_BO + e_u] = g2 * st_l[L.PHI2] + g1 * st_l[L.PHI1] + g3 * b_end
-        soa_half_step_even(w, short)
-        st_l[L.PO] = l2 * st_l[L.PHI2] + l1 * st_l[L.PHI1] + l3 * st_l[L.PO]
-        st_l[L.PHI2] = st_l[L.PHI1]
-        st_l[L.PHI1] = w[SOA_FO + e_u]
+        # (S2'.9) both tracts (W5b' for the aTBCM lung end), W7
+        be_s, be_u, p_sub, p_sup, phi1, phi2, po, u_lips = tract_sample(
+            w, tc, u, pl[s], be_s, be_u, phi1, phi2, po, lung_half)
         st_l[L.U_LAST] = u
         st_l[L.P_COL] = p_col
         st_l[L.AM_LAST] = am
-        p_sub = w[SOA_BE] + w[SOA_FE]
-        p_sup = w[SOA_BE + u0] + w[SOA_FE + u0]
-        u_lips = lip * (w[SOA_FO + e_u] - w[SOA_BO + e_u])                         # (W7)
         if record:
-            record_sample(out, s, ag, am, a_pgo, u, ug, st_l[L.PO], p_sub, p_sup,
+            record_sample(out, s, ag, am, a_pgo, u, ug, po, p_sub, p_sup,
                           0.5 * (st_l[L.XU] + st_r[L.XU]), 0.5 * (st_l[L.XL] + st_r[L.XL]),
                           0.5 * (st_l[L.XB] + st_r[L.XB]), 0.5 * (st_l[L.STRAIN] + st_r[L.STRAIN]),
                           0.5 * (st_l[L.X02] + st_r[L.X02]), p_col, u_lips, pl[s])
@@ -362,10 +334,11 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
             _record_side(out[s], st_l, 0, g[0])
             _record_side(out[s], st_r, 1, g[1])
         # the symmetric kernel's checks (each side's x_u bounded, the outputs finite)
-        if bad >= 0 or not (sample_check(st_l[L.XU], u, p_col, ag, st_l[L.PO], p_sub, p_sup, u_lips)
+        if bad >= 0 or not (sample_check(st_l[L.XU], u, p_col, ag, po, p_sub, p_sup, u_lips)
                             and abs(st_r[L.XU]) < 1.0):
             bad = s
             break
+    st_l[L.PHI1], st_l[L.PHI2], st_l[L.PO] = phi1, phi2, po
     tracts_soa_store(w, f_sub, b_sub, ns, f_sup, b_sup, nu)
     if bad < 0 and n > 0 and not state_finite(state):
         bad = n - 1

@@ -26,10 +26,7 @@ from .posture_model import posture_step_pre, tissue_rates, update_posture_output
 from .record import record_sample
 from .rules import apply_rules
 from .tbcm import geometry_pre, membranous_area, state_body, state_coefs, state_masses, store_masses, tbcm_lane
-from .tract import (
-    SOA_BE, SOA_BO, SOA_FE, SOA_FO, SOA_SHORT, boundary_coefficients, soa_half_step_even, soa_half_step_odd,
-    tracts_soa, tracts_soa_store,
-)
+from .tract import SOA_BE, SOA_FE, TC_U0, tract_constants, tract_sample, tracts_soa, tracts_soa_store
 
 
 @njit(cache=True, error_model="numpy")
@@ -67,8 +64,9 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
     pl : float64[n], lung pressure per sample (Pa), onset ramp included.
     noise_w : float64[n], standard normal draws for the aspiration noise.
     use_noise : bool.
-    out : float64[n, N_OUT] or float64[0, N_OUT]
-        Per-sample outputs (columns ``layout.OUT_*``); pass zero rows to skip recording.
+    out : float64[n, N_OUT], or fewer rows to skip recording
+        Per-sample outputs (columns ``layout.OUT_*``), any strides (the simulator passes
+        :func:`larynx_env.physics.record.output_buffer`: one compiled specialisation).
 
     Returns
     -------
@@ -79,28 +77,20 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
         sample's index if the state is not all finite at the end of the call.
     """
     n = pl.shape[0]
-    record = out.shape[0] > 0
+    record = out.shape[0] >= n
     hold = act.shape[0] == 1
     ns = int(sub[L.TR_N])
     nu = int(sup[L.TR_N])
-    hs = ns // 2
-    hu = nu // 2
     f_sub = state[L.F_SUB:L.F_SUB + L.NMAX]
     b_sub = state[L.B_SUB:L.B_SUB + L.NMAX]
     f_sup = state[L.F_SUP:L.F_SUP + L.NMAX]
     b_sup = state[L.B_SUP:L.B_SUP + L.NMAX]
     w = tracts_soa(f_sub, b_sub, sub, f_sup, b_sup, sup)
-    e_s = hs - 1                               # lanes of the last section pairs
-    u0 = hs                                    # lane of the first supraglottal section pair
-    e_u = hs + hu - 1
-    short = hs + hu <= SOA_SHORT
+    tc = tract_constants(sub, sup, False)
+    u0 = tc[TC_U0]                             # lane of the first supraglottal section pair
     be_s, be_u = w[SOA_BE], w[SOA_BE + u0]     # incident waves at the glottis (b_1 of each tract)
     p_sub = be_s + w[SOA_FE]
     p_sup = be_u + w[SOA_FE + u0]
-    k_s, g_s, lung, _ = boundary_coefficients(sub)
-    k_u, g_u, _, lip = boundary_coefficients(sup)
-    g1, g2, g3 = sup[L.TR_G1], sup[L.TR_G2], sup[L.TR_G3]
-    l1, l2, l3 = sup[L.TR_L1], sup[L.TR_L2], sup[L.TR_L3]
     phi1, phi2, po = state[L.PHI1], state[L.PHI2], state[L.PO]
     ae = sup[L.TR_A1]
     inv_ae = 1.0 / ae
@@ -143,24 +133,8 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
         u = ug
         if use_noise:                                                              # (S2.7)
             u += aspiration_noise(state, ug, noise_w[s])
-        # (S2.8) both tracts: first half-step, W5a-c, second half-step
-        b_end = w[SOA_BO + e_u]
-        soa_half_step_odd(w, short)
-        fe_s = k_s * u + g_s * be_s
-        fe_u = k_u * u + g_u * be_u
-        w[SOA_FE] = fe_s
-        w[SOA_FE + u0] = fe_u
-        w[SOA_BO + e_s] = pl[s] + lung * w[SOA_FO + e_s]
-        w[SOA_BO + e_u] = g2 * phi2 + g1 * phi1 + g3 * b_end
-        soa_half_step_even(w, short)
-        be_s = w[SOA_BE]
-        be_u = w[SOA_BE + u0]
-        po = l2 * phi2 + l1 * phi1 + l3 * po
-        phi2 = phi1
-        phi1 = w[SOA_FO + e_u]
-        p_sub = be_s + fe_s
-        p_sup = be_u + fe_u
-        u_lips = lip * (phi1 - w[SOA_BO + e_u])                                    # (W7)
+        be_s, be_u, p_sub, p_sup, phi1, phi2, po, u_lips = tract_sample(
+            w, tc, u, pl[s], be_s, be_u, phi1, phi2, po, False)                   # (S2.8, W7)
         if record:
             record_sample(out, s, ag, am, state[L.A_PGO], u, ug, po, p_sub, p_sup, xu, xl, xb,
                           state[L.STRAIN], state[L.X02], p_col, u_lips, pl[s])

@@ -215,6 +215,20 @@ def _even(w, lanes):
 SOA_SHORT = 48
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _odd_all(w):
+    """:func:`_odd` over all lanes but the last (tracts longer than the short half-steps:
+    no shipped pair; a call of its own, not a further inlined copy of the loop in every
+    kernel, which would cost compile time and no speed)."""
+    _odd(w, L.NMAX - 1)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _even_all(w):
+    """:func:`_even` over all lanes (as :func:`_odd_all`)."""
+    _even(w, L.NMAX)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def soa_half_step_odd(w, short):
     """Junctions 1, 3, ..., N-3 of both tracts (the first half-step, W4, W6), over
@@ -225,11 +239,11 @@ def soa_half_step_odd(w, short):
     or a_N f_N of the supraglottal tract into the unused lane hs + hu of f_2i (read only
     times its zero attenuation). The trip counts are compile-time constants (so the loop is
     vectorised without run-time overlap checks); the short one is a multiple of 8, so that
-    no lane is left to a scalar remainder loop."""
+    no lane is left to a scalar remainder loop. The long one is a call (:func:`_odd_all`)."""
     if short:
         _odd(w, SOA_SHORT)
     else:
-        _odd(w, L.NMAX - 1)
+        _odd_all(w)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -239,7 +253,7 @@ def soa_half_step_even(w, short):
     if short:
         _even(w, SOA_SHORT)
     else:
-        _even(w, L.NMAX)
+        _even_all(w)
 
 
 @njit(cache=True, error_model="numpy")
@@ -251,3 +265,79 @@ def boundary_coefficients(tp):
     return (tp[L.TR_SIGN] * RHO * C_AIR / tp[L.TR_A1], R_GLOTTIS * tp[L.TR_ATT],
             R_LUNG * tp[L.TR_ATT + n - 1], tp[L.TR_AREA + n - 1] / (RHO * C_AIR))
 
+
+
+# --- one sample of both tracts, the block every phonation kernel runs ----------------------
+#: entries of :func:`tract_constants`
+TC_ES, TC_U0, TC_EU, TC_SHORT = 0, 1, 2, 3
+TC_KS, TC_GS, TC_LUNG, TC_KU, TC_GU, TC_LIP = 4, 5, 6, 7, 8, 9
+TC_G1, TC_G2, TC_G3, TC_L1, TC_L2, TC_L3 = 10, 11, 12, 13, 14, 15
+TC_AN_S, TC_HALF_C = 16, 17
+
+
+@njit(cache=True, error_model="numpy")
+def tract_constants(sub, sup, half_lung):
+    """What :func:`tract_sample` needs of the tract pair ``sub``, ``sup`` (fixed during a run),
+    as a tuple (entries ``TC_*``): the lanes of the struct-of-arrays buffer (:func:`tracts_soa`)
+    holding the last subglottal section pair, the first and the last supraglottal one, and
+    whether the pair fits the short half-steps (:data:`SOA_SHORT`); the boundary
+    coefficients (:func:`boundary_coefficients`) of both tracts; the lip-radiation filter
+    (W5c); and, for ``half_lung`` (the aTBCM lung end, W5b', E5), r_s = 1 at the glottis
+    (the coefficient of b_1 in f_1 is a_1), a_N of the subglottal tract and A_N / (rho c)."""
+    hs = int(sub[L.TR_N]) // 2
+    hu = int(sup[L.TR_N]) // 2
+    k_s, g_s, lung, _ = boundary_coefficients(sub)
+    k_u, g_u, _, lip = boundary_coefficients(sup)
+    if half_lung:                                                                 # (W5a) with r_s = 1
+        g_s = sub[L.TR_ATT]
+    return (hs - 1, hs, hs + hu - 1, hs + hu <= SOA_SHORT, k_s, g_s, lung, k_u, g_u, lip,
+            sup[L.TR_G1], sup[L.TR_G2], sup[L.TR_G3], sup[L.TR_L1], sup[L.TR_L2], sup[L.TR_L3],
+            sub[L.TR_ATT + 2 * hs - 1], sub[L.TR_AN] / (RHO * C_AIR))
+
+
+@njit(error_model="numpy", inline="always")
+def tract_sample(w, tc, u, pl, be_s, be_u, phi1, phi2, po, half_lung):
+    """Both tracts by one sample (S2.8): first half-step, the boundaries (W5a-c; W5b' for
+    ``half_lung``), second half-step, and the lip volume velocity (W7).
+
+    Parameters
+    ----------
+    w : float64[SOA_SIZE], the struct-of-arrays buffer of both tracts (:func:`tracts_soa`),
+        updated in place.
+    tc : tuple, :func:`tract_constants` of the pair.
+    u : float, this sample's total glottal flow (m³/s).
+    pl : float, this sample's lung pressure (Pa).
+    be_s, be_u : float, the incident waves b_1 at the glottis of the sub- and supraglottal
+        tracts (Pa), as the previous sample left them.
+    phi1, phi2, po : float, the lip-radiation memory (W5c).
+    half_lung : bool, the aTBCM lung end (W5b', E5; ``tc`` made with the same flag); a
+        constant at the call sites of the symmetric kernels, so that the branch folds away.
+
+    Returns
+    -------
+    (be_s, be_u, p_sub, p_sup, phi1, phi2, po, u_lips) : the new incident waves, the
+    pressures at the glottis (Pa), the new radiation memory and the lip volume velocity
+    (m³/s). The expressions of :func:`tract_step` and :func:`lip_volume_velocity` (and, for
+    the aTBCM lung end, of the bilateral model's own subglottal step), in their order.
+    """
+    e_s, u0, e_u, short = tc[TC_ES], tc[TC_U0], tc[TC_EU], tc[TC_SHORT]
+    b_end_s = w[SOA_BO + e_s]
+    b_end = w[SOA_BO + e_u]
+    soa_half_step_odd(w, short)
+    fe_s = tc[TC_KS] * u + tc[TC_GS] * be_s                                       # (W5a)
+    fe_u = tc[TC_KU] * u + tc[TC_GU] * be_u
+    w[SOA_FE] = fe_s
+    w[SOA_FE + u0] = fe_u
+    if half_lung:                                                                 # (W5b')
+        w[SOA_BO + e_s] = (pl - tc[TC_HALF_C] * (tc[TC_AN_S] * w[SOA_FO + e_s] - b_end_s)) / 2.0
+    else:                                                                         # (W5b)
+        w[SOA_BO + e_s] = pl + tc[TC_LUNG] * w[SOA_FO + e_s]
+    w[SOA_BO + e_u] = tc[TC_G2] * phi2 + tc[TC_G1] * phi1 + tc[TC_G3] * b_end     # (W5c)
+    soa_half_step_even(w, short)
+    be_s = w[SOA_BE]
+    be_u = w[SOA_BE + u0]
+    po = tc[TC_L2] * phi2 + tc[TC_L1] * phi1 + tc[TC_L3] * po
+    phi2 = phi1
+    phi1 = w[SOA_FO + e_u]
+    u_lips = tc[TC_LIP] * (phi1 - w[SOA_BO + e_u])                                # (W7)
+    return be_s, be_u, be_s + fe_s, be_u + fe_u, phi1, phi2, po, u_lips
