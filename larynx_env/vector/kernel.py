@@ -308,10 +308,10 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
                     sel[i:min(sel.shape[0], i + VECTOR)])
 
 
-@njit(error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lane_group(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
-    """:func:`advance_block` for one lane group, at most :data:`LANES` envs (inlined once,
-    into :func:`advance_block`: one compiled copy of the batched kernel)."""
+    """:func:`advance_block` for one lane group, at most :data:`LANES` envs (a compiled
+    function of its own, called only from :func:`advance_block`: one specialisation)."""
     m = idx.shape[0]
     n = pl.shape[1]
     hold = act.shape[1] == 1
@@ -326,7 +326,12 @@ def _lane_group(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, 
     geo = np.empty((m, 6))                     # cover-mass geometry of each env's current state
     rates = np.empty((m, tissue.shape[1], N_RATES))   # tissue quotients of each env (tissue_rates)
     h = np.zeros(L.GL_ROWS * LANES)               # the glottis of every env, env-minor (_glottis_lanes)
-    mp = 1 if m == 1 else min(LANES, (m + VECTOR - 1) // VECTOR * VECTOR)   # lanes stepped: whole vectors
+    # lanes stepped: whole vectors, also for an env alone (padding lanes). A trip count
+    # known to be a multiple of VECTOR and at most LANES lets LLVM vectorise the lane
+    # loops; with mp = 1 for an env alone it vectorised about half as many of them
+    # (354 against 658 packed AVX instructions in this function) and the batched env
+    # ran ~20 % slower.
+    mp = min(LANES, (m + VECTOR - 1) // VECTOR * VECTOR)
     kk = np.empty(m, dtype=np.int64)           # 1-based index of each env's last sample
     wn = np.empty(m)                           # this sample's noise draws
     live = np.ones(m, dtype=np.bool_)
