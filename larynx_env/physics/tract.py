@@ -215,20 +215,6 @@ def _even(w, lanes):
 SOA_SHORT = 48
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _odd_all(w):
-    """:func:`_odd` over all lanes but the last (tracts longer than the short half-steps:
-    no shipped pair; a call of its own, not a further inlined copy of the loop in every
-    kernel, which would cost compile time and no speed)."""
-    _odd(w, L.NMAX - 1)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _even_all(w):
-    """:func:`_even` over all lanes (as :func:`_odd_all`)."""
-    _even(w, L.NMAX)
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def soa_half_step_odd(w, short):
     """Junctions 1, 3, ..., N-3 of both tracts (the first half-step, W4, W6), over
@@ -239,11 +225,13 @@ def soa_half_step_odd(w, short):
     or a_N f_N of the supraglottal tract into the unused lane hs + hu of f_2i (read only
     times its zero attenuation). The trip counts are compile-time constants (so the loop is
     vectorised without run-time overlap checks); the short one is a multiple of 8, so that
-    no lane is left to a scalar remainder loop. The long one is a call (:func:`_odd_all`)."""
+    no lane is left to a scalar remainder loop. Both are inlined: a call of the long one
+    (never taken by the shipped tracts) in the sample loop made the single-env kernel
+    ~3 % slower (LLVM must assume a call writes any memory)."""
     if short:
         _odd(w, SOA_SHORT)
     else:
-        _odd_all(w)
+        _odd(w, L.NMAX - 1)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -253,7 +241,7 @@ def soa_half_step_even(w, short):
     if short:
         _even(w, SOA_SHORT)
     else:
-        _even_all(w)
+        _even(w, L.NMAX)
 
 
 @njit(cache=True, error_model="numpy")
