@@ -19,8 +19,9 @@ checkout of the package (``git worktree add /tmp/old <rev>``) in alternating pro
 
 ``--dispatchers N`` instead runs one cold probe that records numba's ``numba:compile``
 events and prints the N compiled functions that cost the most CPU time (exclusive of the
-callees compiled meanwhile) with their number of specialisations (those the probe's
-process compiles itself; not the background process's).
+callees compiled meanwhile) with their number of specialisations and the phase(s) that
+compiled them (those the probe's process compiles itself, not the background process's;
+the import compiles nothing: the kernels compile on first use).
 """
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ LISTENER = r"""
 import collections, time
 from numba.core import event
 _stack, _excl, _count = [], collections.defaultdict(float), collections.Counter()
+_phase, _phases = ["import"], collections.defaultdict(set)   # the phase running (set by mark())
 class _Compiles(event.Listener):
     def on_start(self, e):
         _stack.append([time.process_time(), 0.0])
@@ -46,6 +48,7 @@ class _Compiles(event.Listener):
         key = f.__module__ + "." + f.__qualname__
         _excl[key] += dt - child
         _count[key] += 1
+        _phases[key].add(_phase[0])
         if _stack:
             _stack[-1][1] += dt
 event.register("numba:compile", _Compiles())
@@ -55,9 +58,14 @@ PROBE = r"""
 import json, resource, time
 w0, c0 = time.perf_counter(), time.process_time()
 marks = {}
+ORDER = ["import"] + (["simulate", "env step"] if ONLY != "vector" else []) + [
+    "vector make", "vector reset", "vector step", "batched step"]
+NEXT = dict(zip(ORDER, ORDER[1:]))                      # the phase that runs after each mark
 def mark(name):
     ch = resource.getrusage(resource.RUSAGE_CHILDREN)
     marks[name] = (time.perf_counter() - w0, time.process_time() - c0, ch.ru_utime + ch.ru_stime)
+    if "_phase" in globals():
+        _phase[0] = NEXT.get(name, "after")
 import numpy as np
 import larynx_env
 mark("import")
@@ -82,7 +90,8 @@ if getattr(venv, "_kernel_job", None) is not None:     # batched kernels compili
 venv.step(venv.action_space.sample())
 mark("batched step")
 if "_excl" in globals():
-    marks["dispatchers"] = sorted(([k, v, _count[k]] for k, v in _excl.items()), key=lambda r: -r[1])
+    marks["dispatchers"] = sorted(([k, v, _count[k], sorted(_phases[k])] for k, v in _excl.items()),
+                                  key=lambda r: -r[1])
 print(json.dumps(marks))
 """
 
@@ -112,9 +121,13 @@ def main(argv=None) -> int:
         rows = marks.pop("dispatchers")
         print(f"cold start: {marks['vector step'][1]:.1f} s CPU, {sum(r[1] for r in rows):.1f} s of it compiling "
               f"{sum(r[2] for r in rows)} specialisations of {len(rows)} functions")
-        print("| compiled function | CPU s | specialisations |\n|---|---:|---:|")
-        for name, t, n in rows[:args.dispatchers]:
-            print(f"| `{name}` | {t:.2f} | {n} |")
+        phases = ("import", "simulate", "env step", "vector step")
+        print("phase (cumulative CPU s): " + ", ".join(f"{k} {marks[k][1]:.1f}" for k in phases))
+        for ph in phases:
+            print(f"  compiled during {ph}: {sum(r[1] for r in rows if ph in r[3]):.1f} s")
+        print("| compiled function | CPU s | specialisations | first used in |\n|---|---:|---:|---|")
+        for name, t, n, ph in rows[:args.dispatchers]:
+            print(f"| `{name}` | {t:.2f} | {n} | {', '.join(ph)} |")
         return 0
     trees = {"new": Path(__file__).resolve().parents[1]}
     if args.baseline is not None:

@@ -180,3 +180,19 @@ def test_child_ends_with_its_parent(tmp_path):
         p.wait(120)
         p.stdout.close()
         assert _gone(child), f"child {child} outlived its parent (parent {'killed' if sleep else 'exited'})"
+
+
+def test_background_signatures_are_those_a_step_compiles():
+    """What the child would compile is what a batched step calls: after a step (here, in
+    this process), each of the env's batched calls has compiled code for exactly the
+    argument types :func:`precompile.start` would hand the child."""
+    v = LarynxVectorEnv("Larynx/PitchTarget-v0", 3, threads=1)
+    assert v._kernel_job is None                                    # the suite compiles here
+    v.reset(seed=0)
+    v.step(v.action_space.sample())
+    calls = v._batched_calls()
+    assert {c[0].py_func.__name__ for c in calls} == {"advance_block", "slide_and_features"}
+    for disp, args in calls:
+        sig = tuple(disp.typeof_pyval(a) for a in args)
+        assert sig in disp.overloads, (disp.py_func.__name__, sig, list(disp.overloads))
+    v.close()

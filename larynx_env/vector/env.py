@@ -38,7 +38,7 @@ from ..physics.tissue import N_TISSUE_PARAMS, N_TISSUES
 from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
 from ..physics.kernel import advance
 from . import precompile
-from .kernel import advance_batch, advance_blocks, block_size, posture_batch
+from .kernel import advance_batch, advance_block, advance_blocks, block_size, posture_batch
 from .threads import clamp_threads, launch_numba_threads, numba_threads, thread_policy
 from ..registration import ENTRY_POINT, ENV_IDS, env_id, split_versioned
 
@@ -291,10 +291,12 @@ class LarynxVectorEnv(VectorEnv):
         return self.phonation and self._blocks and not self.bilateral
 
     def _batched_calls(self) -> list:
-        """The batched kernels with arguments of the types a step passes them."""
-        return [(advance_blocks, (self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
-                                  self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status, self._active,
-                                  1)),
+        """The batched kernels with arguments of the types a step passes them: the block
+        kernel (``advance_blocks`` runs it from Python on one thread; its parallel driver
+        compiles in this process on the first step with more threads) and the windows'."""
+        return [(advance_block, (self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl,
+                                 self._w, self._use_noise, self._out.transpose(0, 2, 1), self._status,
+                                 np.zeros(1, dtype=np.int64))),
                 (F.slide_and_features, (self._win_bufs, 0, self.envs[0].window_n, self._out, self._feat_cols,
                                         *self._feat_args, self._feat_out, 1))]
 

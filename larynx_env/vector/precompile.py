@@ -1,6 +1,6 @@
 """The batched kernels compiled in a background process when numba's cache lacks them.
 
-From an empty cache, the batched step's kernels (``advance_blocks`` with its lane kernel,
+From an empty cache, the batched step's kernels (``advance_block`` with its lane groups,
 ``slide_and_features``) cost about two thirds of the compilation before a vector env's
 first step. :func:`start` (called when a :class:`~larynx_env.vector.LarynxVectorEnv` is
 made) checks numba's cache for them; if one is missing, a child process (this
