@@ -131,6 +131,8 @@ def main(argv=None) -> int:
         return 0
     trees = {"new": Path(__file__).resolve().parents[1]}
     if args.baseline is not None:
+        if not (args.baseline / "larynx_env" / "__init__.py").is_file():
+            ap.error(f"--baseline: {args.baseline} is not a checkout of the package (no larynx_env/__init__.py)")
         trees["old"] = args.baseline.resolve()
     rows = []
     for i in range(args.runs):
