@@ -107,6 +107,7 @@ def test_cli_any_value_error_and_memory_error(monkeypatch, capsys):
 
 def test_cli_long_run_reports_progress(monkeypatch, capsys):
     monkeypatch.setattr(S, "STREAM_CHUNK", int(0.1 * S.FS))     # a 0.3 s run counts as long here
+    monkeypatch.setattr(cli, "STREAM_CHUNK", S.STREAM_CHUNK)     # (the CLI's own name of it)
     assert cli.main(["--no-noise", "--duration", "0.3", "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "[larynx-sim] start: 0/0 simulated s" in err and "[larynx-sim] done:" in err
