@@ -25,7 +25,7 @@ from .flow import aspiration_noise, glottal_flow
 from .posture_model import posture_step, update_posture_outputs
 from .record import record_sample
 from .rules import apply_rules
-from .tract import SOA_BE, SOA_FE, TC_U0, _scatter, tract_constants, tract_sample, tracts_soa, tracts_soa_store
+from .tract import _scatter, glottal_waves, tract_constants, tract_sample, tracts_soa, tracts_soa_store
 from .forces import elastic_forces
 from .tbcm import _intraglottal_pressures
 
@@ -294,10 +294,7 @@ def advance_bilateral(state, tissue, vf, sub, sup, act_l, act_r, pl, noise_w, us
     nu = int(sup[L.TR_N])
     w = tracts_soa(f_sub, b_sub, sub, f_sup, b_sup, sup)
     tc = tract_constants(sub, sup, lung_half)
-    u0 = tc[TC_U0]                             # lane of the first supraglottal section pair
-    be_s, be_u = w[SOA_BE], w[SOA_BE + u0]     # incident waves at the glottis (b_1 of each tract)
-    p_sub = be_s + w[SOA_FE]
-    p_sup = be_u + w[SOA_FE + u0]
+    be_s, be_u, p_sub, p_sup = glottal_waves(w, tc)
     phi1, phi2, po = st_l[L.PHI1], st_l[L.PHI2], st_l[L.PO]
     bad = -1
     for s in range(n):

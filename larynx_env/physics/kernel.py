@@ -26,7 +26,7 @@ from .posture_model import posture_step_pre, tissue_rates, update_posture_output
 from .record import record_sample
 from .rules import apply_rules
 from .tbcm import geometry_pre, membranous_area, state_body, state_coefs, state_masses, store_masses, tbcm_lane
-from .tract import SOA_BE, SOA_FE, TC_U0, tract_constants, tract_sample, tracts_soa, tracts_soa_store
+from .tract import glottal_waves, tract_constants, tract_sample, tracts_soa, tracts_soa_store
 
 
 @njit(cache=True, error_model="numpy")
@@ -87,10 +87,7 @@ def advance(state, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out):
     b_sup = state[L.B_SUP:L.B_SUP + L.NMAX]
     w = tracts_soa(f_sub, b_sub, sub, f_sup, b_sup, sup)
     tc = tract_constants(sub, sup, False)
-    u0 = tc[TC_U0]                             # lane of the first supraglottal section pair
-    be_s, be_u = w[SOA_BE], w[SOA_BE + u0]     # incident waves at the glottis (b_1 of each tract)
-    p_sub = be_s + w[SOA_FE]
-    p_sup = be_u + w[SOA_FE + u0]
+    be_s, be_u, p_sub, p_sup = glottal_waves(w, tc)
     phi1, phi2, po = state[L.PHI1], state[L.PHI2], state[L.PO]
     ae = sup[L.TR_A1]
     inv_ae = 1.0 / ae

@@ -284,6 +284,17 @@ def tract_constants(sub, sup, half_lung):
 
 
 @njit(error_model="numpy", inline="always")
+def glottal_waves(w, tc):
+    """The waves at the glottis of both tracts in the buffer ``w`` (:func:`tracts_soa`) with
+    constants ``tc`` (:func:`tract_constants`), as a run starts: ``(be_s, be_u, p_sub,
+    p_sup)``, the incident waves b_1 of the sub- and supraglottal tracts and the pressures
+    f_1 + b_1 there (Pa; S2.3)."""
+    u0 = tc[TC_U0]                             # lane of the first supraglottal section pair
+    be_s, be_u = w[SOA_BE], w[SOA_BE + u0]
+    return be_s, be_u, be_s + w[SOA_FE], be_u + w[SOA_FE + u0]
+
+
+@njit(error_model="numpy", inline="always")
 def tract_sample(w, tc, u, pl, be_s, be_u, phi1, phi2, po, half_lung):
     """Both tracts by one sample (S2.8): first half-step, the boundaries (W5a-c; W5b' for
     ``half_lung``), second half-step, and the lip volume velocity (W7).

@@ -44,7 +44,7 @@ from ..physics.posture_model import (
 from ..physics.record import output_buffer, record_sample
 from ..physics.rules import apply_rules
 from ..physics.tbcm import N_TBCM_COEFS, cover_geometry, tbcm_advance, tbcm_coefficients
-from ..physics.tract import SOA_BE, TC_U0, tract_constants, tract_sample, tracts_soa
+from ..physics.tract import glottal_waves, tract_constants, tract_sample, tracts_soa
 from ..simulator import Simulator, onset_ramp
 from ..vector.kernel import VECTOR, advance_block, glottis_step, lane_array, load_lane
 
@@ -285,7 +285,7 @@ def _part_tracts(state, sub, sup, u, pl):
     w = tracts_soa(state[L.F_SUB:L.F_SUB + L.NMAX], state[L.B_SUB:L.B_SUB + L.NMAX], sub,
                    state[L.F_SUP:L.F_SUP + L.NMAX], state[L.B_SUP:L.B_SUP + L.NMAX], sup)
     tc = tract_constants(sub, sup, False)
-    be_s, be_u = w[SOA_BE], w[SOA_BE + tc[TC_U0]]
+    be_s, be_u, _, _ = glottal_waves(w, tc)
     phi1, phi2, po = state[L.PHI1], state[L.PHI2], state[L.PO]
     acc = 0.0
     for s in range(u.shape[0]):

@@ -23,7 +23,7 @@ from ..physics.tissue import (
     AC, ALPHA, B_ACT, BETA, BEXP, EPS1, EPS2, EPS_M, GAMMA, N_TISSUE_PARAMS, N_TISSUES, SIGMA2, SIGMA_M,
     kelvin_lane,
 )
-from ..physics.tract import SOA_BE, SOA_FE, SOA_SIZE, TC_U0, tract_constants, tract_sample, tracts_soa_into, tracts_soa_store
+from ..physics.tract import SOA_SIZE, glottal_waves, tract_constants, tract_sample, tracts_soa_into, tracts_soa_store
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -342,10 +342,7 @@ def _lane_group(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, 
         w = wv[e]
         tracts_soa_into(w, st[L.F_SUB:L.F_SUB + L.NMAX], st[L.B_SUB:L.B_SUB + L.NMAX], ps,
                         st[L.F_SUP:L.F_SUP + L.NMAX], st[L.B_SUP:L.B_SUP + L.NMAX], pu)
-        u0 = tcs[e][TC_U0]
-        be_s[e], be_u[e] = w[SOA_BE], w[SOA_BE + u0]
-        p_sub[e] = be_s[e] + w[SOA_FE]
-        p_sup[e] = be_u[e] + w[SOA_FE + u0]
+        be_s[e], be_u[e], p_sub[e], p_sup[e] = glottal_waves(w, tcs[e])
         phi1[e], phi2[e], po[e] = st[L.PHI1], st[L.PHI2], st[L.PO]
         ae[e] = pu[L.TR_A1]
         kk[e] = int(st[L.N_SAMPLE])
