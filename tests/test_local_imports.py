@@ -26,6 +26,11 @@ PACKAGES = ("larynx_env", "agents")
 ALLOWED = {
     ("agents/vec.py", "larynx_env.vector.sb3"): "stable_baselines3",   # the "native" VecEnv of SB3 runs
 }
+#: (file, function) whose source is shipped to a worker process (``inspect.getsource``)
+#: that runs it against another checkout: its imports must be inside it
+SHIPPED = {
+    ("larynx_env/tools/bench_sim.py", "cases"),      # bench_sim --baseline: the old tree's workers
+}
 
 
 def _module_name(path: Path, root: Path) -> tuple[str, bool]:
@@ -53,6 +58,8 @@ def local_package_imports(path: Path, root: Path = REPO) -> list[tuple[str, int,
     out = []
     for fn in ast.walk(tree):
         if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        if (path.relative_to(root).as_posix(), fn.name) in SHIPPED:
             continue
         for stmt in fn.body:
             for node in ast.walk(stmt):
@@ -137,3 +144,10 @@ def test_the_checker_finds_such_imports(tmp_path):
                      ("larynx_env/envs/config.py", 14, "larynx_env.envs.tasks"),
                      ("larynx_env/envs/config.py", 15, "larynx_env.envs")]
     assert local_package_imports(pkg / "__init__.py", tmp_path) == []
+
+
+def test_every_shipped_function_is_shipped():
+    """Each :data:`SHIPPED` function's source is really sent elsewhere by its module."""
+    for path, name in SHIPPED:
+        src = (REPO / path).read_text(encoding="utf-8")
+        assert f"def {name}(" in src and f"inspect.getsource({name})" in src, (path, name)
