@@ -80,7 +80,7 @@ def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussia
     kind = _SIGMOID_CODES.get(sigmoid)
     if kind is None:
         raise ValueError(f"sigmoid: unknown {sigmoid!r}; valid: {', '.join(SIGMOIDS)}")
-    if _is_vector(x):                        # the common case: float64[n], contiguous
+    if is_float_vector(x):                        # the common case: float64[n], contiguous
         out = np.empty(x.shape[0])
         _tolerance_loop(x, float(lo), float(hi), float(margin), kind, float(value_at_margin), out)
         return out
@@ -91,7 +91,7 @@ def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussia
     return float(out[0]) if a.ndim == 0 else out.reshape(a.shape)
 
 
-def _is_vector(x) -> bool:
+def is_float_vector(x) -> bool:
     """Whether ``x`` is a C-contiguous 1-D float64 array (what the compiled loops take as is)."""
     return type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 1 and x.flags.c_contiguous
 
@@ -111,7 +111,7 @@ def semitones(f, f_ref):
 
     A scalar pair gives a Python float, arrays (broadcast together) a float64 array.
     """
-    if _is_vector(f) and _is_vector(f_ref) and f.shape == f_ref.shape:     # the common case
+    if is_float_vector(f) and is_float_vector(f_ref) and f.shape == f_ref.shape:     # the common case
         out = np.empty(f.shape[0])
         _semitones_loop(f, f_ref, out)
         return out

@@ -7,11 +7,8 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from ..features import Feature
-from ..rewards import semitones
+from ..rewards import is_float_vector, semitones
 from .common import check_activation, check_number
-
-
-_FLOAT64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -307,7 +304,7 @@ class Task:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
         w = self.weights
         r = 0
-        if all(type(v) is np.ndarray and v.shape == (1,) and v.dtype is _FLOAT64 for v in terms.values()):
+        if all(is_float_vector(v) and v.shape == (1,) for v in terms.values()):
             for k, v in terms.items():       # one env: the same arithmetic on its float
                 r = r + w[k] * v.item()
             return np.array([r], dtype=np.float64)
