@@ -16,7 +16,10 @@ the same state.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from . import features as F
 
@@ -79,8 +82,8 @@ class Episodes:
         self._target_columns = tuple(enumerate(self._info_target_names))
         obs_names = tuple(f.name for f in self.features)
         cols = [names.index(k) for k in obs_names]
-        # the observation's columns of [values, targets, errors] (None: all of them, in order)
-        self.obs_columns = None if cols == list(range(len(names))) else np.array(cols, dtype=np.int64)
+        # the observation's columns of [values, targets, errors]
+        self.obs_columns = np.array(cols, dtype=np.int64)
         self.low = np.array([f.low for f in self.features], dtype=np.float64)
         self.high = np.array([f.high for f in self.features], dtype=np.float64)
         if arrays is None:
@@ -153,36 +156,45 @@ class Episodes:
         """What the task reads of the last step: :attr:`values` by name."""
         return self._readout
 
-    def score(self, task, targets: np.ndarray, action: np.ndarray, lung_pressure: np.ndarray):
+    def score(self, task, targets: np.ndarray, action: np.ndarray, lung_pressure: np.ndarray,
+              rewarded: bool = True):
         """The task's view of the last step of every env.
 
         ``targets`` is float64[n, len(target_names)] (the current targets), ``action`` and
         ``lung_pressure`` what the task's terms read (:meth:`larynx_env.envs.tasks.Task.terms`).
         Returns ``(targets, terms, reward, success)``: the targets with the signed error
         entries appended (float64[n, targets + errors]), the reward terms (name ->
-        float64[n]), the reward (float64[n]) and the success flags (bool[n]).
+        float64[n]), the reward (float64[n]) and the success flags (bool[n]). With
+        ``rewarded`` False (a reset, a blow-up) the terms are not computed: ``terms`` is
+        None and the reward 0.
         """
         n = self.n
         readout = self._readout
         if self.error_names:
+            nt = len(self.target_names)
             err = task.error_values(readout, {k: targets[:, j] for j, k in enumerate(self.target_names)})
-            targets = np.concatenate((targets, np.stack([err[k] for k in self.error_names], axis=1)), axis=1)
+            full = np.empty((n, nt + len(self.error_names)))
+            full[:, :nt] = targets
+            for j, k in enumerate(self.error_names, nt):
+                full[:, j] = err[k]
+            targets = full
         by_name = {k: targets[:, j] for j, k in self._target_columns}
-        terms = task.terms(readout, by_name, action, lung_pressure)
-        reward = _batch(task.reward(terms), np.float64, n)
+        if rewarded:
+            terms = task.terms(readout, by_name, action, lung_pressure)
+            reward = _batch(task.reward(terms), np.float64, n)
+        else:
+            terms, reward = None, np.zeros(n)
         success = _batch(task.success(readout, by_name), np.bool_, n)
         return targets, terms, reward, success
 
-    def observation(self, targets: np.ndarray) -> np.ndarray:
-        """The observations (float64[n, entries], to be cast to float32): the features, targets
-        and error entries (``targets`` as :meth:`score` returns them), NaN -> 0, clipped to
-        the entries' bounds."""
-        vt = np.concatenate((self.values, targets), axis=1)
-        if self.obs_columns is not None:
-            vt = vt[:, self.obs_columns]
-        if not np.isfinite(vt).all():
-            vt = np.where(np.isfinite(vt), vt, 0.0)
-        return np.minimum(np.maximum(vt, self.low), self.high)
+    def observation(self, targets: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """The observations (float32[n, entries], into ``out`` if given): the features,
+        targets and error entries (``targets`` as :meth:`score` returns them), NaN -> 0,
+        clipped to the entries' bounds."""
+        if out is None:
+            out = np.empty((self.n, self.low.shape[0]), dtype=np.float32)
+        _observe(self.values, np.ascontiguousarray(targets), self.obs_columns, self.low, self.high, out)
+        return out
 
     def infos(self, targets: np.ndarray, times: np.ndarray, terms, clipped, success, task) -> list:
         """Each env's info dict: the unclipped features, targets and error entries, ``time``,
@@ -203,6 +215,22 @@ class Episodes:
             info["success"] = bool(success[i])
             out.append(info)
         return out
+
+
+@njit(cache=True, error_model="numpy")
+def _observe(values, targets, cols, low, high, out):
+    """``out[i, j]`` = column ``cols[j]`` of ``[values[i], targets[i]]``, NaN/inf -> 0, then
+    ``np.minimum(np.maximum(v, low[j]), high[j])`` (a tie of signed zeros gives the bound, as
+    NumPy's), as float32."""
+    nv = values.shape[1]
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            c = cols[j]
+            v = values[i, c] if c < nv else targets[i, c - nv]
+            if not math.isfinite(v):
+                v = 0.0
+            v = v if v > low[j] else low[j]
+            out[i, j] = v if v < high[j] else high[j]
 
 
 def _batch(x, dtype, n: int) -> np.ndarray:

@@ -448,10 +448,9 @@ class LarynxEnv(gym.Env):
         tv = self._targets_row
         act = ep.act if not self.bilateral or getattr(self.task, "bilateral", False) else \
             self._task_activation()[None, :]
-        tv, terms, reward, success = ep.score(self.task, tv, act, ep.ps)
-        obs = ep.observation(tv)[0].astype(np.float32)
-        info = ep.infos(tv, (self.time if time is None else time,), terms if rewarded else None, (clipped,),
-                        success, self.task)[0]
+        tv, terms, reward, success = ep.score(self.task, tv, act, ep.ps, rewarded)
+        obs = ep.observation(tv)[0]
+        info = ep.infos(tv, (self.time if time is None else time,), terms, (clipped,), success, self.task)[0]
         if self.bilateral:
             les = self._lesion
             a = self._effective(self._act)
@@ -463,7 +462,7 @@ class LarynxEnv(gym.Env):
                 info["lesioned_muscles"] = () if les is None else tuple(f"{s}_{m}" for s, m, _ in les.affected)
             if les is not None and hasattr(self.task, "residual"):
                 info["lesion_residual"] = float(self.task.residual)
-        return obs, (float(reward[0]) if rewarded else 0.0), info
+        return obs, float(reward[0]), info
 
     # ------------------------------------------------------------------ gym API
     RESET_OPTIONS = ("targets",)

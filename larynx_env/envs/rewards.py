@@ -96,13 +96,27 @@ def is_float_vector(x) -> bool:
     return type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 1 and x.flags.c_contiguous
 
 
+def as_float_vector(x) -> np.ndarray:
+    """``x`` as a C-contiguous 1-D float64 array (``x`` itself if it is one; a scalar gives
+    one element)."""
+    if is_float_vector(x):
+        return x
+    return np.ascontiguousarray(np.asarray(x, dtype=np.float64).reshape(-1))
+
+
+@njit(inline="always", error_model="numpy")
+def semitone(f, f_ref):
+    """12 log2(f / f_ref) of two floats; -48 st where f <= 0, f_ref <= 0 or f is not finite
+    (the element of :func:`semitones`; an inlined block of the compiled loops)."""
+    if f <= 0.0 or f_ref <= 0.0 or not math.isfinite(f):
+        return -48.0
+    return 12.0 * math.log2(f / f_ref)
+
+
 @njit(cache=True, error_model="numpy")
 def _semitones_loop(f, f_ref, out):
     for i in range(f.shape[0]):
-        if f[i] <= 0.0 or f_ref[i] <= 0.0 or not math.isfinite(f[i]):
-            out[i] = -48.0
-        else:
-            out[i] = 12.0 * math.log2(f[i] / f_ref[i])
+        out[i] = semitone(f[i], f_ref[i])
 
 
 def semitones(f, f_ref):

@@ -829,7 +829,7 @@ class LarynxVectorEnv(VectorEnv):
         if trunc.any():
             core.phase[trunc] = ENDED
         self._terminations[:] = False
-        self._obs[:] = core.observation(tv)
+        core.observation(tv, out=self._obs)
         if merged and not self._truncations.any():
             # Gymnasium's vector-info layout: an array per key (rows of one copy) and its mask
             cols = np.concatenate((core.values, tv), axis=1).T.copy()     # unclipped: the infos' values

@@ -5,10 +5,13 @@ import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
+from numba import njit
 
 from ..features import Feature
-from ..rewards import is_float_vector, semitones
+from ..rewards import as_float_vector, semitone
 from .common import check_activation, check_number
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -68,22 +71,38 @@ ERROR_FEATURES = {
 }
 
 
-def error_values(e: ErrorFeature, measured, target) -> np.ndarray:
-    """The signed error ``e`` of each env, clipped to its bounds (float64 arrays over envs)."""
+#: the codes of :attr:`ErrorFeature.kind` in the compiled loop
+_ERROR_KINDS = {"semitones": 0, "db": 1, "difference": 2}
+
+
+@njit(cache=True, error_model="numpy")
+def _error_loop(measured, target, kind, lo, hi, out):
+    for i in range(measured.shape[0]):
+        m, t = measured[i], target[i]
+        if kind == 0:
+            v = semitone(m, t)                          # -48 st when unvoiced: clipped to lo
+        elif kind == 1:
+            v = m - t if m > 0.0 else lo                # silent (or NaN): lo
+        else:
+            v = m - t
+        if not math.isfinite(v):
+            v = lo
+        v = v if v > lo else lo                         # np.maximum, np.minimum (lo, hi are never 0:
+        out[i] = v if v < hi else hi                    # no tie of signed zeros)
+
+
+def error_values(e: ErrorFeature, measured, target, out: np.ndarray | None = None) -> np.ndarray:
+    """The signed error ``e`` of each env, clipped to its bounds (float64 arrays over envs),
+    into ``out`` (float64[n], C-contiguous) if given."""
     lo, hi = e.feature.low, e.feature.high
-    measured = np.asarray(measured, dtype=np.float64)
-    target = np.asarray(target, dtype=np.float64)
-    if e.kind == "semitones":
-        v = semitones(measured, target)                  # -48 st when unvoiced: clipped to lo
-    elif e.kind == "db":
-        v = np.where(measured > 0.0, measured - target, lo)
-    else:
-        v = measured - target
-    if not np.isfinite(v).all():
-        v = np.where(np.isfinite(v), v, lo)
-    v = np.minimum(np.maximum(v, lo), hi)
+    measured = as_float_vector(measured)
+    target = as_float_vector(target)
+    if measured.shape != target.shape:
+        measured, target = (np.ascontiguousarray(x) for x in np.broadcast_arrays(measured, target))
+    v = np.empty(measured.shape[0]) if out is None else out
+    _error_loop(measured, target, _ERROR_KINDS[e.kind], float(lo), float(hi), v)
     if e.knee > 0.0:      # math.log1p per entry, not np.log1p (its SIMD form may round differently)
-        v = np.array([_compress(float(x), e.knee) for x in v.ravel()], dtype=np.float64).reshape(v.shape)
+        v[:] = [_compress(x, e.knee) for x in v.tolist()]
     return v
 
 
@@ -172,6 +191,7 @@ class Task:
         w.update({k: check_number(f"weights.{k}", v) for k, v in self.config.weights.items()})
         self.weights = w
         self.targets: dict[str, float] = {}
+        self._error_specs = self._make_error_specs()     # the options are fixed from here on
 
     def validate(self) -> None:
         """Check (and normalise) the options in ``self.config``; raise ``ValueError`` naming the bad one.
@@ -227,6 +247,9 @@ class Task:
     def error_specs(self) -> tuple:
         """The :class:`ErrorFeature` of each target with an error entry (empty unless the
         option ``error_features`` is on), in target order."""
+        return self._error_specs
+
+    def _make_error_specs(self) -> tuple:
         if not self.config.error_features:
             return ()
         knee = self.config.error_knee
@@ -247,7 +270,7 @@ class Task:
         ``readout`` and ``targets`` map names to float64 arrays over envs (see :meth:`terms`);
         returns name -> float64 array over envs.
         """
-        return {e.feature.name: error_values(e, readout[e.measured], targets[e.target]) for e in self.error_specs()}
+        return {e.feature.name: error_values(e, readout[e.measured], targets[e.target]) for e in self._error_specs}
 
     # ------------------------------------------------------------------ interface
     @classmethod
@@ -304,7 +327,7 @@ class Task:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
         w = self.weights
         r = 0
-        if all(is_float_vector(v) and v.shape == (1,) for v in terms.values()):
+        if all(type(v) is np.ndarray and v.dtype is _FLOAT64 and v.shape == (1,) for v in terms.values()):
             for k, v in terms.items():       # one env: the same arithmetic on its float
                 r = r + w[k] * v.item()
             return np.array([r], dtype=np.float64)

@@ -1,0 +1,99 @@
+"""The episode core's compiled loops against the NumPy formulas they replace, bit for bit.
+
+* :meth:`Episodes.observation`: the columns of [values, targets], NaN/inf -> 0, then
+  ``np.minimum(np.maximum(v, low), high)`` cast to float32, signed zeros included (a tie
+  of -0.0 and +0.0 gives the bound, as NumPy's ufuncs do).
+* :func:`larynx_env.envs.tasks.base.error_values`: each kind of signed error, clipped,
+  with NaN and inf, for contiguous and strided (column) inputs.
+* A reset does not compute reward terms: its reward and terms are 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import make_quiet
+from larynx_env.envs import features as F
+from larynx_env.envs.episode import Episodes
+from larynx_env.envs.tasks.base import ERROR_FEATURES, ErrorFeature, error_values
+from larynx_env.envs.rewards import semitones
+
+
+def _nasty(rng, shape):
+    """Random values with NaN, ±inf, ±0.0 and the bounds' values mixed in."""
+    v = rng.normal(0.0, 3.0, shape)
+    pick = rng.integers(0, 8, shape)
+    v[pick == 0] = np.nan
+    v[pick == 1] = np.inf
+    v[pick == 2] = -np.inf
+    v[pick == 3] = 0.0
+    v[pick == 4] = -0.0
+    return v
+
+
+@pytest.mark.parametrize("n", [1, 3, 8])
+@pytest.mark.parametrize("permute", [False, True])
+def test_observation_is_numpys_formula(n, permute):
+    rng = np.random.default_rng(n + 10 * permute)
+    nv, nt = 7, 3
+    names = tuple(f"v{j}" for j in range(nv))
+    tnames = tuple(f"t{j}" for j in range(nt))
+    order = list(names + tnames)
+    if permute:
+        order = [order[j] for j in rng.permutation(len(order))][:-2]      # a subset, reordered
+    lows = rng.choice([0.0, -0.0, -1.0, -2.5], len(order))
+    highs = rng.choice([0.0, -0.0, 1.0, 2.5], len(order))
+    highs = np.maximum(highs, lows)
+    feats = tuple(F.Feature(k, "", float(lo), float(hi), "") for k, lo, hi in zip(order, lows, highs))
+    ep = Episodes(n, None, 5, names, feats, tnames)
+    for trial in range(20):
+        ep.values[:] = _nasty(rng, (n, nv))
+        targets = _nasty(rng, (n, nt))
+        got = ep.observation(targets)
+        vt = np.concatenate((ep.values, targets), axis=1)[:, [(names + tnames).index(k) for k in order]]
+        vt = np.where(np.isfinite(vt), vt, 0.0)
+        want = np.minimum(np.maximum(vt, ep.low), ep.high).astype(np.float32)
+        assert got.dtype == np.float32 and got.shape == want.shape
+        assert got.tobytes() == want.tobytes()          # the same bits, signs of zeros included
+        out = np.full_like(want, 7.0)
+        assert ep.observation(targets, out=out) is out and out.tobytes() == want.tobytes()
+
+
+def _numpy_error(e: ErrorFeature, measured, target):
+    """The signed error by NumPy operations (the formula the compiled loop follows)."""
+    lo, hi = e.feature.low, e.feature.high
+    if e.kind == "semitones":
+        v = semitones(measured, target)
+    elif e.kind == "db":
+        v = np.where(measured > 0.0, measured - target, lo)
+    else:
+        v = measured - target
+    v = np.where(np.isfinite(v), v, lo)
+    return np.minimum(np.maximum(v, lo), hi)
+
+
+@pytest.mark.parametrize("name", sorted(ERROR_FEATURES))
+def test_error_values_are_numpys_formula(name):
+    e = ERROR_FEATURES[name]
+    rng = np.random.default_rng(len(name))
+    scale = {"semitones": 150.0, "db": 80.0, "difference": 50.0}[e.kind]
+    m = _nasty(rng, (400, 2)) * scale + rng.choice([0.0, scale], (400, 2))
+    t = np.abs(rng.normal(scale, scale / 3, (400, 2)))
+    t[:5, 0] = [0.0, -1.0, np.nan, np.inf, 1e-300]
+    for measured, target in ((m[:, 0].copy(), t[:, 0].copy()), (m[:, 1], t[:, 1])):   # contiguous, strided
+        got = error_values(e, measured, target)
+        want = _numpy_error(e, np.asarray(measured), np.asarray(target))
+        assert got.tobytes() == want.tobytes()
+        out = np.empty(measured.shape[0])
+        assert error_values(e, measured, target, out=out) is out and out.tobytes() == want.tobytes()
+
+
+def test_reset_computes_no_reward_terms(monkeypatch):
+    env = make_quiet("Larynx/Hyperfunction-v1").unwrapped
+    calls = []
+    orig = type(env.task).terms
+    monkeypatch.setattr(type(env.task), "terms", lambda self, *a: calls.append(1) or orig(self, *a))
+    _, info = env.reset(seed=0)
+    assert calls == [] and set(info["reward_terms"].values()) == {0.0}
+    _, r, *_, info = env.step(env.action_space.sample())
+    assert calls == [1] and r == sum(env.task.weights[k] * v for k, v in info["reward_terms"].items())
