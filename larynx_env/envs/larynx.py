@@ -261,10 +261,9 @@ class LarynxEnv(gym.Env):
                              bilateral=self.bilateral, variability=self.cfg.variability)
         self._episode_out: list = []                    # the episode's outputs (clinical_info only)
         self.x02_rest = rest_x02(self.cfg.params)
-        # the window analysis's constants (F.analysis_args) and the row its features go into
+        # the window analysis's constants (F.analysis_args)
         self._feat_args = (F.analysis_args(self.window_n, self.x02_rest, self.cfg.spl_distance)
                            if self.task.phonation else ())
-        self._feat_row = np.empty(len(F.PHONATION_NAMES))
 
         if self.task.controls_breathing and not (self.cfg.ps_min <= self.task.config.initial_lung_pressure
                                                  <= self.cfg.ps_max):
@@ -423,17 +422,19 @@ class LarynxEnv(gym.Env):
         """Store this step's features in the episode core: the physics features (``physics``,
         a dict, else computed from the simulator), the commanded activations and the lung
         pressure (kPa)."""
+        ep = self.episode
+        row = ep.values[0]
+        k = self._n_physics
         if physics is None and self.task.phonation:
             # F.phonation_features(self._win, ...) without its per-call set-up: the same function
-            # on the same view (the signals as rows), into the env's row
-            F.window_features(self._win.T, *self._feat_args, self._feat_row)
-            phys = self._feat_row
+            # on the same view (the signals as rows), into the core's row
+            F.window_features(self._win.T, *self._feat_args, row[:k])
         else:
             if physics is None:
                 physics = F.posture_features(self.sim.state, self.x02_rest)
-            phys = [physics[k] for k in self.episode.value_names[:self._n_physics]]
-        ep = self.episode
-        np.concatenate((phys, ep.act[0], ep.ps * 1e-3), out=ep.values[0])
+            row[:k] = [physics[name] for name in ep.value_names[:k]]
+        row[k:-1] = ep.act[0]
+        row[-1] = ep.ps.item() * 1e-3
         ep.version[0] = ep.version.item() + 1
 
     def _outputs(self, targets: dict, clipped: int, rewarded: bool, time: float | None = None):

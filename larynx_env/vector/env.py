@@ -404,7 +404,7 @@ class LarynxVectorEnv(VectorEnv):
     BOUND_ATTRIBUTES = frozenset({
         "sim", "task", "cfg", "observation_space", "action_space", "features", "observation_names",
         "n_sub", "dt", "window_n", "n_out", "n_musc", "n_act", "bilateral", "x02_rest", "last_output",
-        "episode", "_win", "_win_view", "_win_buf", "_feat_args", "_feat_row"})
+        "episode", "_win", "_win_view", "_win_buf", "_feat_args"})
 
     def call(self, name: str, *args, **kwargs) -> tuple:
         """Call the sub-envs' method ``name`` with ``args`` and ``kwargs`` (an attribute that
