@@ -143,7 +143,7 @@ from . import features as F
 from .config import EnvConfig, control_samples
 from .episode import PHASES, RUNNING, Episodes
 from .render import render_frame
-from .tasks import TASKS, make_task
+from .tasks import make_task
 from .tasks.base import Task, TaskContext
 
 
@@ -184,6 +184,23 @@ def _warmup_features(vowel: str, params, activation: tuple, ps: float, warmup: f
     """Phonation features of the :func:`_warmup` window (cached with it: every reset starts there)."""
     _, win = _warmup(vowel, params, activation, ps, warmup, window_n, True)
     return F.phonation_features(win, x02_rest, distance)
+
+
+class _CoreEntry:
+    """An attribute of a :class:`LarynxEnv` that is entry 0 of its episode core's array
+    ``name`` (the env is a core of one, :attr:`LarynxEnv.episode`): read as ``read(entry)``,
+    written as ``write(value)`` (default: ``value``)."""
+
+    def __init__(self, name: str, read, write=None, doc: str = ""):
+        self.name, self.read, self.write, self.__doc__ = name, read, write, doc
+
+    def __get__(self, env, owner=None):
+        if env is None:
+            return self
+        return self.read(getattr(env.episode, self.name)[0])
+
+    def __set__(self, env, value) -> None:
+        getattr(env.episode, self.name)[0] = value if self.write is None else self.write(value)
 
 
 class LarynxEnv(gym.Env):
@@ -354,49 +371,13 @@ class LarynxEnv(gym.Env):
             self._feats_cache = (version, feats)
         return feats
 
-    @property
-    def _t(self) -> int:
-        """Steps taken in the episode."""
-        return int(self.episode.t[0])
-
-    @_t.setter
-    def _t(self, value: int) -> None:
-        self.episode.t[0] = value
-
-    @property
-    def _act(self) -> np.ndarray:
-        """The commanded activations (a copy)."""
-        return self.episode.act[0].copy()
-
-    @_act.setter
-    def _act(self, value) -> None:
-        self.episode.act[0] = value
-
-    @property
-    def _ps(self) -> float:
-        """The commanded lung pressure (Pa)."""
-        return float(self.episode.ps[0])
-
-    @_ps.setter
-    def _ps(self, value: float) -> None:
-        self.episode.ps[0] = value
-
-    @property
-    def _clipped_total(self) -> int:
-        return int(self.episode.clipped_total[0])
-
-    @_clipped_total.setter
-    def _clipped_total(self, value: int) -> None:
-        self.episode.clipped_total[0] = value
-
-    @property
-    def _phase(self) -> str:
-        """new (never reset) | running | ended (terminated/truncated) | failed (reset raised) | closed."""
-        return PHASES[int(self.episode.phase[0])]
-
-    @_phase.setter
-    def _phase(self, value: str) -> None:
-        self.episode.phase[0] = PHASES.index(value)
+    _t = _CoreEntry("t", int, doc="Steps taken in the episode.")
+    _act = _CoreEntry("act", np.copy, doc="The commanded activations (a copy).")
+    _ps = _CoreEntry("ps", float, doc="The commanded lung pressure (Pa).")
+    _clipped_total = _CoreEntry("clipped_total", int, doc="Action entries clipped in the episode.")
+    _phase = _CoreEntry("phase", PHASES.__getitem__, PHASES.index,
+                        doc="new (never reset) | running | ended (terminated/truncated) | failed (reset raised) "
+                            "| closed.")
 
     def _initial_activation(self) -> np.ndarray:
         """The task's initial activation, on both sides for a bilateral env (commanded)."""

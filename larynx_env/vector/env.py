@@ -554,7 +554,7 @@ class LarynxVectorEnv(VectorEnv):
         if (self.phonation and not self.bilateral and active.all() and (self._status == -1).all()
                 and (self._blocks or np.isfinite(self._out).all())):   # the block kernel checks finiteness
             # common case: every env stepped and is finite: slide all windows at once
-            # (exactly LarynxEnv._apply_output for each env) and finish from the arrays
+            # (exactly LarynxEnv.apply_output for each env) and finish from the arrays
             for env, view in zip(self.envs, self._out_views):
                 if env.last_output is not view:
                     env.last_output = view               # valid until the next step
