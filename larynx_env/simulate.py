@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import layout as L
-from .constants import FS, FS_POSTURE, N_TR
+from .constants import FS, N_TR
 from .measures import voice_measures
 from .physics.bilateral import check_model, is_bilateral, side_fields, split_sides
 from .physics.bilateral_kernel import BI_N_OUT

@@ -28,7 +28,7 @@ from agents import available_pretrained, load_pretrained, make_agent
 from agents import benchmark as B
 from agents.cli import benchmark as script
 from agents.evaluation import evaluate, run_episode
-from larynx_env.registration import LATEST_IDS, task_of
+from larynx_env.registration import LATEST_IDS
 
 ROOT = Path(__file__).resolve().parents[1]
 

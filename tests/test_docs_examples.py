@@ -17,7 +17,6 @@ from __future__ import annotations
 import builtins
 import contextlib
 import io
-import os
 import re
 from pathlib import Path
 

@@ -6,7 +6,6 @@ noise on, and compares the mean over the last steps of the episode.
 """
 from __future__ import annotations
 
-import math
 
 import gymnasium as gym
 import numpy as np

@@ -115,7 +115,6 @@ def predictive_check(samples, observed, feature_names, vowel: str, sim_config: d
             xs.append(x[cols])
             ds.append(d)
     m = len(idx)
-    frac = len(xs) / m if m else 0.0
     derived = {k: np.array([d[j] for d in ds]) for j, k in enumerate(DERIVED)}
     X = np.array(xs) if xs else np.zeros((0, len(cols)))
     return assess(observed, X, feature_names, m, feature_range=feature_range), derived

@@ -1,7 +1,6 @@
 """Figures of the inversion: posterior marginals against the prior, tracks over time."""
 from __future__ import annotations
 
-import numpy as np
 
 from .prior import HIGH, LOW, NAMES
 

@@ -22,7 +22,6 @@ wall time too.
 from __future__ import annotations
 
 import contextlib
-import math
 import warnings
 
 import numpy as np

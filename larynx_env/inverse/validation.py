@@ -12,7 +12,7 @@ from .. import simulate
 from ..presets import ACTIVATION_SETS
 from .features import FEATURES
 from .inference import infer, infer_track
-from .prior import HIGH, LOW, NAMES
+from .prior import NAMES
 from .simulation import simulate_features
 
 __all__ = ["sbc", "identifiability", "recovery", "held_out_recovery", "mismatch", "tracks", "cost",

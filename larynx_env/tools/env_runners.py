@@ -10,7 +10,6 @@ This is why this module imports nothing of ``larynx_env`` at module level.
 """
 from __future__ import annotations
 
-import os
 import socket
 import subprocess
 import sys

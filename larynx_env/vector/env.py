@@ -632,7 +632,6 @@ class LarynxVectorEnv(VectorEnv):
         each reset (``ValueError`` naming the array)."""
         B, e0 = self.num_envs, self.envs[0]
         n = self._n
-        act_rows = self._act.shape[1]
         arrays = [("_states", self._states, (B, e0.sim.STATE_SIZE), np.float64),
                   ("_tissue", self._tissue, (B, N_TISSUES, N_TISSUE_PARAMS), np.float64),
                   ("_status", self._status, (B,), np.int64),
