@@ -219,6 +219,17 @@ def test_simulation_error_terminates_one_env_only():
     venv.close()
 
 
+def test_lane_order_by_phase_then_collision():
+    """Lane groups are filled by posture phase and, in a phase, colliding envs (x02 <= 0)
+    after the others, each class in its given order: colliding envs share groups."""
+    from larynx_env.vector.kernel import _lane_order
+    st = np.zeros((6, L.N_SAMPLE + 1))
+    st[:, L.N_SAMPLE] = (5, 6, 5, 5, 10, 6)                # phases 0 1 0 0 0 1
+    st[:, L.X02] = (1e-4, 1e-4, -1e-4, 1e-4, 0.0, -1e-4)   # envs 2, 4, 5 collide
+    assert _lane_order(st, np.arange(6)).tolist() == [0, 3, 2, 4, 1, 5]
+    assert _lane_order(st, np.array([5, 4, 1, 0])).tolist() == [0, 4, 1, 5]
+
+
 def test_threads_do_not_change_results():
     from larynx_env.vector import set_threads
     out = []
