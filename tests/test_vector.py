@@ -10,6 +10,7 @@ import larynx_env.envs  # noqa: F401
 from larynx_env import layout as L
 from larynx_env.envs.config import gym_make_kwargs
 from larynx_env.simulator import Simulator
+from larynx_env.physics.kernel import advance as ADVANCE
 from larynx_env.vector import LarynxVectorEnv
 
 
@@ -230,14 +231,67 @@ def test_lane_order_by_phase_then_collision():
     assert _lane_order(st, np.array([5, 4, 1, 0])).tolist() == [0, 4, 1, 5]
 
 
-def test_threads_do_not_change_results():
+@pytest.mark.parametrize("n_envs, alone", [(5, 1), (6, 2), (7, 0)])
+def test_short_last_lane_group_runs_env_by_env(monkeypatch, n_envs, alone):
+    """On one thread a block's last lane group of at most ALONE_MAX envs (5 envs: 4 + 1,
+    6: 4 + 2) steps those envs through the single-env kernel (kernel.lane_plan), a group
+    of 3 (7 envs) stays a lane group; the observations, rewards, flags and infos equal
+    separate envs' bit for bit, with a colliding env, episodes of different lengths and a
+    masked reset (steps with fewer envs active, other groupings)."""
+    from larynx_env.vector import kernel as K
+    env_id = "Larynx/PitchTarget-v0"
+    calls = []
+    monkeypatch.setattr(K, "advance", lambda *a: calls.append(1) or ADVANCE(*a))
+    venv = LarynxVectorEnv(env_id, n_envs, threads=1)
+    assert venv._kernel_job is None                        # the batched kernels (no background compile)
+    sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n_envs)])
+    same(venv.reset(seed=8), sync.reset(seed=8))
+    lengths = [12 + 3 * i for i in range(n_envs)]          # envs end (and reset) at different steps
+    venv.set_attr("max_steps", lengths)
+    sync.set_attr("_max_episode_steps", lengths)
+    rng = np.random.default_rng(4)
+    for t in range(30):
+        a = rng.uniform(0, 1, venv.action_space.shape).astype(np.float32)
+        a[1] = (1.0, 1.0, 0.0, 0.3, 0.3)                  # strong adduction: env 1 collides
+        if t == 3:
+            blocks, lone = K.lane_plan(venv._states, np.arange(n_envs), K.block_size(n_envs, 1))
+            order = K._lane_order(venv._states, np.arange(n_envs)).tolist()
+            assert lone == order[n_envs - alone:] and np.concatenate(blocks).tolist() == order[:n_envs - alone]
+            assert venv._states[1, L.X02] <= 0.0
+            before = len(calls)
+        same(venv.step(a), sync.step(a), f"step {t}")
+        if t == 3:
+            assert len(calls) - before == alone
+        if t == 20:
+            mask = np.zeros(n_envs, dtype=bool)
+            mask[::2] = True
+            same(venv.reset(seed=30, options={"reset_mask": mask}),
+                 sync.reset(seed=30, options={"reset_mask": mask}), "masked reset")
+    assert calls                    # also with 7 envs: steps with envs being reset leave short groups
+
+
+@pytest.mark.parametrize("env_id", ["Larynx/ParalysisCompensation-v0", "Larynx/Posture-v0"])
+def test_five_bilateral_or_posture_envs_keep_their_kernels(monkeypatch, env_id):
+    """Bilateral and posture-only envs step in their own batched kernels, never in lane
+    groups nor env by env (no lone fifth env); 5 envs equal separate envs bit for bit."""
+    from larynx_env.vector import kernel as K
+    calls = []
+    monkeypatch.setattr(K, "advance", lambda *a: calls.append(1) or ADVANCE(*a))
+    run_both(env_id, 5, 8)
+    assert not calls
+
+
+@pytest.mark.parametrize("n_envs", [16, 5])
+def test_threads_do_not_change_results(n_envs):
+    """1 and 2 threads give the same results (5 envs: on one thread the fifth env runs
+    alone, kernel.lane_plan; on two, every env in a lane group)."""
     from larynx_env.vector import set_threads
     out = []
     for th in (1, 2):
         set_threads(th)
-        venv = LarynxVectorEnv("Larynx/PitchTarget-v0", 16, threads=th)
+        venv = LarynxVectorEnv("Larynx/PitchTarget-v0", n_envs, threads=th)
         venv.reset(seed=1)
-        a = np.random.default_rng(0).uniform(0, 1, (16, 5)).astype(np.float32)
+        a = np.random.default_rng(0).uniform(0, 1, (n_envs, 5)).astype(np.float32)
         out.append([venv.step(a)[:2] for _ in range(3)])
         venv.close()
     for (o1, r1), (o2, r2) in zip(*out):

@@ -510,22 +510,61 @@ NONFINITE = -2
 def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
     """:func:`advance_batch` with the active envs cut into blocks of ``block``, each block
     run by :func:`advance_block` (its envs ordered by posture phase and collision, in lane
-    groups of :data:`VECTOR`: the glottis of a group in vector registers, and its posture steps too
-    where the group's envs are at the same phase and none collides). Equal to
+    groups of :data:`VECTOR`: the glottis of a group in vector registers, and its posture
+    steps too where the group's envs are at the same phase and none collides). Equal to
     ``advance_batch`` bit for bit, statuses included (-1 for the inactive envs).
 
-    On one numba thread the blocks run one after the other from here; on more, in parallel
-    (:func:`_advance_blocks_parallel`, compiled on the first call with more than one
-    thread: a process that stays on one thread never compiles it).
+    On one numba thread the blocks run one after the other from here, as
+    :func:`lane_plan` assigns the envs: a block's last lane group of at most
+    :data:`ALONE_MAX` envs runs them through the single-env kernel instead (``advance``,
+    called as the simulator calls it: no other specialisation of it). On more threads the
+    blocks run in parallel, every env in a lane group (:func:`_advance_blocks_parallel`,
+    compiled on the first call with more than one thread: a process that stays on one
+    thread never compiles it; an env run alone from here would wait for the parallel
+    region and then run on one thread).
     """
     if numba.get_num_threads() > 1:
         _advance_blocks_parallel(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active,
                                  block)
         return
     status[:] = -1
-    idx = np.flatnonzero(active)
+    blocks, alone = lane_plan(states, np.flatnonzero(active), block)
+    for sel in blocks:
+        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, sel)
+    for g in alone:
+        status[g] = advance(states[g], tissue[g], vf[g], sub[g], sup[g], act[g], pl[g], noise_w[g], use_noise[g],
+                            out[g])
+
+
+#: a block's last lane group of at most this many envs (of :data:`VECTOR` lanes) runs them
+#: through the single-env kernel instead, on one thread (:func:`lane_plan`)
+ALONE_MAX = 2
+
+
+def lane_plan(states, idx, block: int) -> tuple[list, list]:
+    """Where :func:`advance_blocks` steps the envs ``idx`` on one thread: ``(blocks, alone)``.
+
+    ``idx`` (int64) is cut into blocks of ``block`` envs, each ordered by
+    :func:`_lane_order`; ``blocks`` holds each block's envs for :func:`advance_block`
+    (int64 arrays), in whole lane groups of :data:`VECTOR` but for a last group of more
+    than :data:`ALONE_MAX` envs, and ``alone`` the envs of a block's last group of at most
+    :data:`ALONE_MAX` (a list of ints), for the single-env kernel: a group steps all its
+    lanes, and for one or two envs the padding lanes cost more than the lanes save.
+    Measured side by side (CPU per env-step of the kernel, one thread, PitchTarget after
+    30 random steps, 5 action seeds): a last group of 1 env cost 8-13 % more of the
+    whole vector env's kernel time than running that env alone (5 and 9 envs), one of 2
+    envs 1-12 % more (6 envs), one of 3 envs 2-16 % less (7 envs, but one seed).
+    """
+    blocks, alone = [], []
     for a in range(0, idx.shape[0], block):
-        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx[a:a + block])
+        sel = _lane_order(states, idx[a:a + block])
+        k = sel.shape[0] % VECTOR
+        if 0 < k <= ALONE_MAX:
+            alone += sel[sel.shape[0] - k:].tolist()
+            sel = sel[:sel.shape[0] - k]
+        if sel.shape[0]:
+            blocks.append(sel)
+    return blocks, alone
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
