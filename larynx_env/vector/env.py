@@ -36,9 +36,8 @@ from ..validation import kernel_array
 from ..physics.bilateral_kernel import MP_SIZE, advance_bilateral_batch
 from ..physics.tissue import N_TISSUE_PARAMS, N_TISSUES
 from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
-from ..physics.kernel import advance
 from . import precompile
-from .kernel import advance_batch, advance_block, advance_blocks, block_size, posture_batch
+from .kernel import advance_batch, advance_block, advance_blocks, advance_each, block_size, posture_batch
 from .threads import clamp_threads, launch_numba_threads, numba_threads, thread_policy
 from ..registration import ENTRY_POINT, ENV_IDS, env_id, split_versioned
 
@@ -312,11 +311,9 @@ class LarynxVectorEnv(VectorEnv):
     def _advance_each(self, active) -> None:
         """``advance_batch`` env by env: the single-env kernel for each active env (statuses
         included, the same bits as ``advance_blocks``)."""
-        out = self._out.transpose(0, 2, 1)
         self._status[:] = -1
-        for b in np.flatnonzero(active).tolist():
-            self._status[b] = advance(self._states[b], self._tissue[b], self._vf[b], self._sub[b], self._sup[b],
-                                      self._act[b], self._pl[b], self._w[b], self._use_noise[b], out[b])
+        advance_each(self._states, self._tissue, self._vf, self._sub, self._sup, self._act, self._pl, self._w,
+                     self._use_noise, self._out.transpose(0, 2, 1), self._status, np.flatnonzero(active).tolist())
 
     # ------------------------------------------------------------------ API
     def reset(self, *, seed=None, options=None):

@@ -531,7 +531,17 @@ def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, ou
     blocks, alone = lane_plan(states, np.flatnonzero(active), block)
     for sel in blocks:
         advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, sel)
-    for g in alone:
+    advance_each(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, alone)
+
+
+def advance_each(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, envs) -> None:
+    """The single-env kernel ``advance`` for each env of ``envs`` (ints), called from
+    Python with the simulator's argument types (``out[g]`` column-major as the
+    simulator's, for ``out`` as :func:`advance_batch` takes it from the vector env: one
+    compiled specialisation, no other); their ``status`` entries set, as
+    :func:`advance_batch` sets them. For :func:`advance_blocks`' envs alone and the vector
+    env's steps while the batched kernels compile."""
+    for g in envs:
         status[g] = advance(states[g], tissue[g], vf[g], sub[g], sup[g], act[g], pl[g], noise_w[g], use_noise[g],
                             out[g])
 
