@@ -560,10 +560,11 @@ def lane_plan(states, idx, block: int) -> tuple[list, list]:
     than :data:`ALONE_MAX` envs, and ``alone`` the envs of a block's last group of at most
     :data:`ALONE_MAX` (a list of ints), for the single-env kernel: a group steps all its
     lanes, and for one or two envs the padding lanes cost more than the lanes save.
-    Measured side by side (CPU per env-step of the kernel, one thread, PitchTarget after
-    30 random steps, 5 action seeds): a last group of 1 env cost 8-13 % more of the
-    whole vector env's kernel time than running that env alone (5 and 9 envs), one of 2
-    envs 1-12 % more (6 envs), one of 3 envs 2-16 % less (7 envs, but one seed).
+    Measured in one process (kernel CPU per env-step of the whole vector env, one thread,
+    PitchTarget after 30 steps of one random action per env, 5 action seeds), with the
+    last group's envs alone against the padded group: a group of 1 env (5 and 9 envs)
+    7-14 % less, of 2 envs (6 envs) 1-12 % less, of 3 envs (7 envs) 3-19 % more in 4 of
+    the 5 seeds (5 % less in one).
     """
     blocks, alone = [], []
     for a in range(0, idx.shape[0], block):
