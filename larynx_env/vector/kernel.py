@@ -287,9 +287,10 @@ def _posture_lanes(pq, h, m):
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.physics.kernel.advance` for each.
 
-    The envs, ordered by posture phase (:func:`_by_phase`: a group whose envs all take
-    their posture steps at the same samples steps them across its lanes), run in lane
-    groups of :data:`VECTOR` (:func:`_lane_group`). In a group, each sample's glottis
+    The envs, ordered by posture phase and collision (:func:`_lane_order`: a group whose
+    envs all take their posture steps at the same samples steps them across its lanes, and
+    its colliding envs iterate their collision angles together), run in lane groups of
+    :data:`VECTOR` (:func:`_lane_group`). In a group, each sample's glottis
     (TBCM, membranous area, flow, noise: S2.4-S2.7) runs across the envs in vector registers
     (:func:`_glottis_lanes`, on an env-minor array), and so do the posture steps when every
     env of the group takes one at that sample and none collides (:func:`_posture_lanes`);
@@ -302,7 +303,7 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
     those of ``advance``. Arguments as :func:`advance_batch`; ``idx`` (int64[m]) selects
     the envs (their ``status`` entries are set, the others' left alone).
     """
-    sel = _by_phase(states, idx)
+    sel = _lane_order(states, idx)
     for i in range(0, sel.shape[0], VECTOR):
         _lane_group(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
                     sel[i:min(sel.shape[0], i + VECTOR)])
@@ -508,23 +509,73 @@ NONFINITE = -2
 
 def advance_blocks(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active, block):
     """:func:`advance_batch` with the active envs cut into blocks of ``block``, each block
-    run by :func:`advance_block` (its envs ordered by posture phase, in lane groups of
-    :data:`VECTOR`: the glottis of a group in vector registers, and its posture steps too
-    where the group's envs are at the same phase and none collides). Equal to
+    run by :func:`advance_block` (its envs ordered by posture phase and collision, in lane
+    groups of :data:`VECTOR`: the glottis of a group in vector registers, and its posture
+    steps too where the group's envs are at the same phase and none collides). Equal to
     ``advance_batch`` bit for bit, statuses included (-1 for the inactive envs).
 
-    On one numba thread the blocks run one after the other from here; on more, in parallel
-    (:func:`_advance_blocks_parallel`, compiled on the first call with more than one
-    thread: a process that stays on one thread never compiles it).
+    On one numba thread the blocks run one after the other from here, as
+    :func:`lane_plan` assigns the envs: a block's last lane group of at most
+    :data:`ALONE_MAX` envs runs them through the single-env kernel instead (``advance``,
+    called as the simulator calls it: no other specialisation of it). On more threads the
+    blocks run in parallel, every env in a lane group (:func:`_advance_blocks_parallel`,
+    compiled on the first call with more than one thread: a process that stays on one
+    thread never compiles it; an env run alone from here would wait for the parallel
+    region and then run on one thread).
     """
     if numba.get_num_threads() > 1:
         _advance_blocks_parallel(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, active,
                                  block)
         return
     status[:] = -1
-    idx = np.flatnonzero(active)
+    blocks, alone = lane_plan(states, np.flatnonzero(active), block)
+    for sel in blocks:
+        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, sel)
+    advance_each(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, alone)
+
+
+def advance_each(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, envs) -> None:
+    """The single-env kernel ``advance`` for each env of ``envs`` (ints), called from
+    Python with the simulator's argument types (``out[g]`` column-major as the
+    simulator's, for ``out`` as :func:`advance_batch` takes it from the vector env: one
+    compiled specialisation, no other); their ``status`` entries set, as
+    :func:`advance_batch` sets them. For :func:`advance_blocks`' envs alone and the vector
+    env's steps while the batched kernels compile."""
+    for g in envs:
+        status[g] = advance(states[g], tissue[g], vf[g], sub[g], sup[g], act[g], pl[g], noise_w[g], use_noise[g],
+                            out[g])
+
+
+#: a block's last lane group of at most this many envs (of :data:`VECTOR` lanes) runs them
+#: through the single-env kernel instead, on one thread (:func:`lane_plan`)
+ALONE_MAX = 2
+
+
+def lane_plan(states, idx, block: int) -> tuple[list, list]:
+    """Where :func:`advance_blocks` steps the envs ``idx`` on one thread: ``(blocks, alone)``.
+
+    ``idx`` (int64) is cut into blocks of ``block`` envs, each ordered by
+    :func:`_lane_order`; ``blocks`` holds each block's envs for :func:`advance_block`
+    (int64 arrays), in whole lane groups of :data:`VECTOR` but for a last group of more
+    than :data:`ALONE_MAX` envs, and ``alone`` the envs of a block's last group of at most
+    :data:`ALONE_MAX` (a list of ints), for the single-env kernel: a group steps all its
+    lanes, and for one or two envs the padding lanes cost more than the lanes save.
+    Measured in one process (kernel CPU per env-step of the whole vector env, one thread,
+    PitchTarget after 30 steps of one random action per env, 5 action seeds), with the
+    last group's envs alone against the padded group: a group of 1 env (5 and 9 envs)
+    7-14 % less, of 2 envs (6 envs) 1-12 % less, of 3 envs (7 envs) 3-19 % more in 4 of
+    the 5 seeds (5 % less in one).
+    """
+    blocks, alone = [], []
     for a in range(0, idx.shape[0], block):
-        advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx[a:a + block])
+        sel = _lane_order(states, idx[a:a + block])
+        k = sel.shape[0] % VECTOR
+        if 0 < k <= ALONE_MAX:
+            alone += sel[sel.shape[0] - k:].tolist()
+            sel = sel[:sel.shape[0] - k]
+        if sel.shape[0]:
+            blocks.append(sel)
+    return blocks, alone
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -540,17 +591,27 @@ def _advance_blocks_parallel(states, tissue, vf, sub, sup, act, pl, noise_w, use
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _by_phase(states, sel):
-    """Envs ``sel`` ordered by posture phase (N_SAMPLE mod 5), each phase's envs in their
-    order in ``sel`` (a stable sort)."""
-    phase = np.empty(sel.shape[0], dtype=np.int64)
+def _lane_order(states, sel):
+    """Envs ``sel`` ordered for lane groups: by posture phase (N_SAMPLE mod 5), and in each
+    phase the envs whose vocal processes collide now (x02 <= 0, P1) after those that do not;
+    envs of one class in their order in ``sel`` (a stable counting sort).
+
+    A group of one phase and no collision steps its posture steps across its lanes
+    (:func:`_posture_lanes`), and a group of colliding envs iterates their collision angles
+    together (:func:`collision_angles`); a group that mixes the two does neither (its
+    posture steps run env by env, a colliding env's iteration alone). With the colliding
+    envs grouped apart, the batched kernel took 26 % less CPU per env-step (64 and 8
+    PitchTarget envs after 30 random steps, 9 of 64 colliding). The order does not change
+    any env's results (each env's arithmetic is its own)."""
+    key = np.empty(sel.shape[0], dtype=np.int64)
     for q in range(sel.shape[0]):
-        phase[q] = int(states[sel[q], L.N_SAMPLE]) % 5
+        st = states[sel[q]]
+        key[q] = int(st[L.N_SAMPLE]) % 5 * 2 + (1 if st[L.X02] <= 0.0 else 0)
     out = np.empty_like(sel)
     k = 0
-    for p in range(5):
+    for p in range(10):
         for q in range(sel.shape[0]):
-            if phase[q] == p:
+            if key[q] == p:
                 out[k] = sel[q]
                 k += 1
     return out
