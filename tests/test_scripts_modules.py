@@ -19,11 +19,12 @@ from agents.cli import evaluate as evaluate_cli
 from agents.comparison import REQUIRED_KEYS, aggregate, json_ready, table_columns
 from agents.evaluation import HYPERFUNCTION_KEYS
 from larynx_env.rollout import REC_KEYS, Rollout, summary_lines, write_steps_csv
+from larynx_env.tools import bench_cold
 from larynx_env.tools import env_runners as R
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the scripts whose logic lives in a module (each a wrapper of a few lines)
-THIN = ("evaluate", "rollout", "train", "benchmark", "sweep", "bench_env", "pretrained_manifests")
+THIN = ("evaluate", "rollout", "train", "benchmark", "sweep", "bench_env", "bench_cold", "pretrained_manifests")
 
 
 @pytest.mark.parametrize("name", THIN)
@@ -31,6 +32,18 @@ def test_the_script_is_a_wrapper_over_a_module(name):
     text = (ROOT / "scripts" / f"{name}.py").read_text()
     assert len(text.splitlines()) <= 15 and "sys.path" not in text
     assert "import main" in text
+
+
+def test_bench_cold_reports_the_phases_a_vector_only_probe_ran():
+    # --only vector runs no simulate() and no single env: the report names only its phases
+    marks = {"import": (0.6, 0.5, 0.0), "vector make": (1.0, 0.9, 0.0), "vector reset": (9.0, 8.5, 0.0),
+             "vector step": (18.2, 18.0, 0.0), "batched step": (35.0, 18.3, 30.1),
+             "dispatchers": [["m.f", 2.5, 3, ["vector reset"]], ["m.g", 1.0, 1, ["vector step"]]]}
+    lines = bench_cold.dispatcher_report(marks, 1)
+    assert lines[0] == "cold start: 18.0 s CPU, 3.5 s of it compiling 4 specialisations of 2 functions"
+    assert lines[1] == "phase (cumulative CPU s): import 0.5, vector make 0.9, vector reset 8.5, vector step 18.0"
+    assert "  compiled during vector reset: 2.5 s" in lines and "simulate" not in "\n".join(lines)
+    assert lines[-1] == "| `m.f` | 2.50 | 3 | vector reset |" and "dispatchers" in marks
 
 
 def test_aggregate_skips_nans_and_renames_success():
