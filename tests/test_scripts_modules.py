@@ -46,6 +46,16 @@ def test_bench_cold_reports_the_phases_a_vector_only_probe_ran():
     assert lines[-1] == "| `m.f` | 2.50 | 3 | vector reset |" and "dispatchers" in marks
 
 
+def test_held_random_actions_are_drawn_once():
+    # bench_env --hold-actions: each env keeps one random action; otherwise a new draw per step
+    held = R.RandomActions(0, hold=True).actions((3, 6))
+    fresh = R.RandomActions(0).actions((3, 6))
+    a, b = held(), held()
+    assert a is b and a.dtype == np.float32 and a.shape == (3, 6) and ((0 <= a) & (a <= 1)).all()
+    x, y = fresh(), fresh()
+    assert x.tobytes() == a.tobytes() and y.tobytes() != x.tobytes()
+
+
 def test_aggregate_skips_nans_and_renames_success():
     per = [{"return": 1.0, "success": 1.0, "f0_error_st": math.nan, "seed": 5},
            {"return": 3.0, "success": 0.0, "f0_error_st": 2.0, "seed": 6}]

@@ -3,7 +3,8 @@
     python scripts/bench_env.py [--env Larynx/PitchTarget-v0] [--num-envs 1,8,64,256]
                                 [--seconds 2] [--json F]
 
-Modes (random actions, 10 ms control period, observation features included):
+Modes (random actions, a new one every step or, with ``--hold-actions``, one per env
+drawn once; 10 ms control period, observation features included):
 
 * ``single``    one ``LarynxEnv`` (``gym.make``) stepped in a Python loop (the reference)
 * ``sync``      ``gymnasium.vector.SyncVectorEnv`` of ``num_envs`` envs
@@ -67,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="env-steps per second of CPU time of each mode's process (all its threads) instead of "
                         "wall-clock time: steadier on a loaded machine")
     p.add_argument("--rounds", type=int, default=3, help="interleaved rounds of each configuration (best counts)")
+    p.add_argument("--hold-actions", action="store_true",
+                   help="each env holds one random action, drawn once, instead of a new one every step")
     p.add_argument("--baseline", type=Path, default=None,
                    help="another checkout of the package (e.g. the previous release) to run side by side")
     p.add_argument("--baseline-modes", default="single,native-1t,native-2t",
@@ -161,8 +164,10 @@ def _modes(p, args) -> int:
         bad = [m for m in old_modes if m not in MODES]
         if bad:
             p.error(f"--baseline-modes: unknown {bad}; valid: {MODES}")
-    single_runner = ModeProcess("single", args.env, 1)
-    old_single_runner = ModeProcess("single", args.env, 1, root=args.baseline) if "single" in old_modes else None
+    hold = args.hold_actions
+    single_runner = ModeProcess("single", args.env, 1, hold=hold)
+    old_single_runner = (ModeProcess("single", args.env, 1, root=args.baseline, hold=hold) if "single" in old_modes
+                         else None)
     single = old_single = 0.0
     rows = []
     old_rows = []
@@ -172,10 +177,10 @@ def _modes(p, args) -> int:
             runners["single@old"] = old_single_runner
         for mode in modes:
             if mode != "single":
-                runners[mode] = ModeProcess(mode, args.env, n)
+                runners[mode] = ModeProcess(mode, args.env, n, hold=hold)
         for mode in old_modes:
             if mode != "single":
-                runners[f"{mode}@old"] = ModeProcess(mode, args.env, n, root=args.baseline)
+                runners[f"{mode}@old"] = ModeProcess(mode, args.env, n, root=args.baseline, hold=hold)
         best = measure(runners, args.seconds, repeats=args.rounds, cpu=args.cpu_time)
         for k, r in runners.items():
             if k not in ("single", "single@old"):

@@ -23,7 +23,7 @@ import numpy as np
 from larynx_env.vector import LarynxVectorEnv, set_threads
 from larynx_env.vector.kernel import advance_blocks, block_size
 
-__all__ = ["MODES", "NATIVE_THREADS", "REPEATS", "rate", "make_runner", "serve", "ModeProcess", "measure",
+__all__ = ["MODES", "NATIVE_THREADS", "REPEATS", "rate", "RandomActions", "make_runner", "serve", "ModeProcess", "measure",
            "busy_processes", "threads_study", "threads_ab"]
 
 MODES = ("single", "sync", "subproc", "native-1t", "native-2t", "native-auto", "kernel-1t", "kernel-2t")
@@ -57,11 +57,11 @@ class Single:
         import gymnasium as gym
         self.env = gym.make(env_id)
         self.env.reset(seed=0)
-        self.rng = rng
+        self.actions = rng.actions(self.env.action_space.shape)
         self.per_call = 1
 
     def step(self):
-        _, _, term, trunc, _ = self.env.step(self.rng.uniform(0, 1, self.env.action_space.shape).astype(np.float32))
+        _, _, term, trunc, _ = self.env.step(self.actions())
         if term or trunc:
             self.env.reset()
 
@@ -82,10 +82,10 @@ class Sync:
         import gymnasium as gym
         self.venv = gym.vector.SyncVectorEnv([lambda: gym.make(env_id) for _ in range(n)])
         self.venv.reset(seed=0)
-        self.rng, self.per_call = rng, n
+        self.actions, self.per_call = rng.actions(self.venv.action_space.shape), n
 
     def step(self):
-        self.venv.step(self.rng.uniform(0, 1, self.venv.action_space.shape).astype(np.float32))
+        self.venv.step(self.actions())
 
     def close(self):
         self.venv.close()
@@ -122,11 +122,11 @@ class Subproc:
         self.shape = tuple(self.pipes[0].recv())
         for c in self.pipes[1:]:
             c.recv()
-        self.rng, self.per_call = rng, n
+        self.actions, self.per_call = [rng.actions((m,) + self.shape) for m in self.sizes], n
 
     def step(self):
-        for c, m in zip(self.pipes, self.sizes):
-            c.send(self.rng.uniform(0, 1, (m,) + self.shape).astype(np.float32))
+        for c, actions in zip(self.pipes, self.actions):
+            c.send(actions())
         for c in self.pipes:
             c.recv()
 
@@ -144,10 +144,10 @@ class Native:
         self.threads, self.set_threads = threads, set_threads
         self.venv = LarynxVectorEnv(env_id, n, threads=threads)
         self.venv.reset(seed=0)
-        self.rng, self.per_call = rng, n
+        self.actions, self.per_call = rng.actions(self.venv.action_space.shape), n
 
     def step(self):
-        self.venv.step(self.rng.uniform(0, 1, self.venv.action_space.shape).astype(np.float32))
+        self.venv.step(self.actions())
 
     def activate(self):
         if self.threads is not None:           # (the adaptive mode sets its own each step)
@@ -159,7 +159,8 @@ class Native:
 
 class NativeKernel(Native):
     """The batched kernel alone (``advance_blocks``) of a :class:`Native` vector env: from a
-    snapshot of its state after 30 random steps, one env-step (10 ms) of every env with
+    snapshot of its state after 30 random steps (of one held action per env with
+    ``hold``), one env-step (10 ms) of every env with
     that step's activations, again and again (no features, task logic or Python per env)."""
 
     def __init__(self, env_id: str, n: int, threads: int, rng):
@@ -180,9 +181,26 @@ class NativeKernel(Native):
                      v._status, self.active, self.block)
 
 
-def make_runner(mode: str, env_id: str, n: int, seed: int):
-    """The runner of ``mode`` (one of :data:`MODES`): ``step()`` advances ``per_call`` env-steps."""
-    rng = np.random.default_rng(seed)
+class RandomActions:
+    """Uniform random actions in [0, 1] (float32) from ``seed``: :meth:`actions` gives a
+    source of arrays of a shape, a new draw per call, or with ``hold`` the same draw every
+    call (each env holds one random action, as a policy's slowly changing commands do: the
+    envs' postures, and so their collisions and lane groups, then persist)."""
+
+    def __init__(self, seed: int, hold: bool = False):
+        self.rng, self.hold = np.random.default_rng(seed), hold
+
+    def actions(self, shape: tuple):
+        if self.hold:
+            held = self.rng.uniform(0, 1, shape).astype(np.float32)
+            return lambda: held
+        return lambda: self.rng.uniform(0, 1, shape).astype(np.float32)
+
+
+def make_runner(mode: str, env_id: str, n: int, seed: int, hold: bool = False):
+    """The runner of ``mode`` (one of :data:`MODES`): ``step()`` advances ``per_call`` env-steps
+    (random actions, :class:`RandomActions`)."""
+    rng = RandomActions(seed, hold)
     if mode == "single":
         return Single(env_id, rng)
     if mode == "sync":
@@ -194,11 +212,11 @@ def make_runner(mode: str, env_id: str, n: int, seed: int):
     return Native(env_id, n, NATIVE_THREADS[mode], rng)
 
 
-def serve(fd: int, mode: str, env_id: str, n: int, seed: int) -> None:
+def serve(fd: int, mode: str, env_id: str, n: int, seed: int, hold: bool = False) -> None:
     """A mode's own process: build its envs, then answer ("run", seconds) with steps/s and
     ("reset_ms",) with the single env's reset time, over the socket ``fd``, until ("close",)."""
     conn = Connection(fd)
-    runner = make_runner(mode, env_id, n, seed)
+    runner = make_runner(mode, env_id, n, seed, hold)
     for _ in range(3):
         runner.step()
     conn.send("ready")
@@ -224,26 +242,27 @@ def serve(fd: int, mode: str, env_id: str, n: int, seed: int) -> None:
 _BOOT = """
 import importlib.util, sys
 from pathlib import Path
-harness, here, root, fd, mode, env_id, n, seed = sys.argv[1:]
+harness, here, root, fd, mode, env_id, n, seed, hold = sys.argv[1:]
 if root:
     sys.path[:] = [root] + [q for q in sys.path if Path(q or ".").resolve() != Path(here)]
 spec = importlib.util.spec_from_file_location("_larynx_env_runners", harness)
 mod = importlib.util.module_from_spec(spec)
 sys.modules[spec.name] = mod
 spec.loader.exec_module(mod)
-mod.serve(int(fd), mode, env_id, int(n), int(seed))
+mod.serve(int(fd), mode, env_id, int(n), int(seed), hold == "1")
 """
 
 
 class ModeProcess:
     """One mode in a process of its own (so that no mode's objects or threads slow another's);
-    with ``root``, the envs of that checkout of the package."""
+    with ``root``, the envs of that checkout of the package; ``hold``: each env holds one
+    random action (:class:`RandomActions`)."""
 
-    def __init__(self, mode: str, env_id: str, n: int, seed: int = 0, root=None):
+    def __init__(self, mode: str, env_id: str, n: int, seed: int = 0, root=None, hold: bool = False):
         ours, theirs = socket.socketpair()
         with theirs:
             args = [__file__, str(ROOT), str(root) if root else "", str(theirs.fileno()), mode, env_id, str(n),
-                    str(seed)]
+                    str(seed), "1" if hold else "0"]
             self.proc = subprocess.Popen([sys.executable, "-c", _BOOT, *args], pass_fds=(theirs.fileno(),))
         self.conn = Connection(ours.detach())     # a failed child then ends recv() with EOFError
         try:
