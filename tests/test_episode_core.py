@@ -62,14 +62,20 @@ def test_observation_is_numpys_formula(n, permute):
 def _numpy_error(e: ErrorFeature, measured, target):
     """The signed error by NumPy operations (the formula the compiled loop follows)."""
     lo, hi = e.feature.low, e.feature.high
+    with np.errstate(invalid="ignore"):              # inf - inf: NaN, mapped to lo below
+        v = _numpy_signed(e, measured, target, lo)
+    v = np.where(np.isfinite(v), v, lo)
+    return np.minimum(np.maximum(v, lo), hi)
+
+
+def _numpy_signed(e: ErrorFeature, measured, target, lo):
     if e.kind == "semitones":
         v = semitones(measured, target)
     elif e.kind == "db":
         v = np.where(measured > 0.0, measured - target, lo)
     else:
         v = measured - target
-    v = np.where(np.isfinite(v), v, lo)
-    return np.minimum(np.maximum(v, lo), hi)
+    return v
 
 
 @pytest.mark.parametrize("name", sorted(ERROR_FEATURES))
