@@ -8,10 +8,8 @@ import numpy as np
 from numba import njit
 
 from ..features import Feature
-from ..rewards import as_float_vector, semitone
+from ..rewards import as_float_vector, is_float_vector, semitone
 from .common import check_activation, check_number
-
-_FLOAT64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -327,7 +325,7 @@ class Task:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
         w = self.weights
         r = 0
-        if all(type(v) is np.ndarray and v.dtype is _FLOAT64 and v.shape == (1,) for v in terms.values()):
+        if all(is_float_vector(v) and v.shape == (1,) for v in terms.values()):
             for k, v in terms.items():       # one env: the same arithmetic on its float
                 r = r + w[k] * v.item()
             return np.array([r], dtype=np.float64)
