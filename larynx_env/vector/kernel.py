@@ -287,10 +287,11 @@ def _posture_lanes(pq, h, m):
 def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status, idx):
     """Advance envs ``idx`` sample by sample together: :func:`larynx_env.physics.kernel.advance` for each.
 
-    The envs, ordered by posture phase and collision (:func:`_lane_order`: a group whose
-    envs all take their posture steps at the same samples steps them across its lanes, and
-    its colliding envs iterate their collision angles together), run in lane groups of
-    :data:`VECTOR` (:func:`_lane_group`). In a group, each sample's glottis
+    The envs run in lane groups of :data:`VECTOR` (:func:`_lane_group`) in the order of
+    ``idx``, which the callers sort by posture phase and collision (:func:`_lane_order`: a
+    group whose envs all take their posture steps at the same samples steps them across
+    its lanes, and its colliding envs iterate their collision angles together; any order
+    gives the same results). In a group, each sample's glottis
     (TBCM, membranous area, flow, noise: S2.4-S2.7) runs across the envs in vector registers
     (:func:`_glottis_lanes`, on an env-minor array), and so do the posture steps when every
     env of the group takes one at that sample and none collides (:func:`_posture_lanes`);
@@ -303,10 +304,9 @@ def advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out
     those of ``advance``. Arguments as :func:`advance_batch`; ``idx`` (int64[m]) selects
     the envs (their ``status`` entries are set, the others' left alone).
     """
-    sel = _lane_order(states, idx)
-    for i in range(0, sel.shape[0], VECTOR):
+    for i in range(0, idx.shape[0], VECTOR):
         _lane_group(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
-                    sel[i:min(sel.shape[0], i + VECTOR)])
+                    idx[i:min(idx.shape[0], i + VECTOR)])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -587,7 +587,7 @@ def _advance_blocks_parallel(states, tissue, vf, sub, sup, act, pl, noise_w, use
     nb = (idx.shape[0] + block - 1) // block
     for ib in prange(nb):
         advance_block(states, tissue, vf, sub, sup, act, pl, noise_w, use_noise, out, status,
-                      idx[ib * block:min(idx.shape[0], (ib + 1) * block)])
+                      _lane_order(states, idx[ib * block:min(idx.shape[0], (ib + 1) * block)]))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
