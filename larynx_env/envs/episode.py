@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from . import features as F
+from .rewards import bounded
 
 #: the phases of an episode, by code (:attr:`Episodes.phase`)
 PHASES = ("new", "running", "ended", "failed", "closed")
@@ -227,10 +228,7 @@ def _observe(values, targets, cols, low, high, out):
         for j in range(out.shape[1]):
             c = cols[j]
             v = values[i, c] if c < nv else targets[i, c - nv]
-            if not math.isfinite(v):
-                v = 0.0
-            v = v if v > low[j] else low[j]
-            out[i, j] = v if v < high[j] else high[j]
+            out[i, j] = bounded(v if math.isfinite(v) else 0.0, low[j], high[j])
 
 
 def _batch(x, dtype, n: int) -> np.ndarray:

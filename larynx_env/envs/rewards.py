@@ -105,6 +105,15 @@ def as_float_vector(x) -> np.ndarray:
 
 
 @njit(inline="always", error_model="numpy")
+def bounded(v, lo, hi):
+    """``np.minimum(np.maximum(v, lo), hi)`` of a float that is not NaN: on a tie (-0.0
+    against +0.0) the bound, the second operand, as NumPy's ufuncs give (an inlined block of
+    the compiled loops)."""
+    v = v if v > lo else lo
+    return v if v < hi else hi
+
+
+@njit(inline="always", error_model="numpy")
 def semitone(f, f_ref):
     """12 log2(f / f_ref) of two floats; -48 st where f <= 0, f_ref <= 0 or f is not finite
     (the element of :func:`semitones`; an inlined block of the compiled loops)."""

@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..features import Feature
-from ..rewards import as_float_vector, is_float_vector, semitone
+from ..rewards import as_float_vector, bounded, is_float_vector, semitone
 from .common import check_activation, check_number
 
 
@@ -83,10 +83,7 @@ def _error_loop(measured, target, kind, lo, hi, out):
             v = m - t if m > 0.0 else lo                # silent (or NaN): lo
         else:
             v = m - t
-        if not math.isfinite(v):
-            v = lo
-        v = v if v > lo else lo                         # np.maximum, np.minimum (lo, hi are never 0:
-        out[i] = v if v < hi else hi                    # no tie of signed zeros)
+        out[i] = bounded(v if math.isfinite(v) else lo, lo, hi)
 
 
 def error_values(e: ErrorFeature, measured, target, out: np.ndarray | None = None) -> np.ndarray:
