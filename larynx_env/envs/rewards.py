@@ -15,38 +15,45 @@ import numpy as np
 from numba import njit
 
 SIGMOIDS = ("gaussian", "linear", "quadratic", "long_tail", "reciprocal")
-_SIGMOID_CODES = {k: i for i, k in enumerate(SIGMOIDS)}
+#: the sigmoids by code (the ``kind`` of :func:`tolerance_of`)
+SIGMOID_CODES = {k: i for i, k in enumerate(SIGMOIDS)}
+#: the code of the gaussian sigmoid in :func:`tolerance_of`
+GAUSSIAN = SIGMOID_CODES["gaussian"]
 _FLOAT64 = np.dtype(np.float64)
+
+
+@njit(inline="always", error_model="numpy")
+def tolerance_of(v, lo, hi, margin, kind, value_at_1):
+    """:func:`tolerance` of one float, ``kind`` the code of the sigmoid (its index in
+    :data:`SIGMOIDS`; an inlined block of the compiled loops)."""
+    if not math.isfinite(v):
+        return 0.0
+    if lo <= v <= hi:
+        return 1.0
+    if margin == 0.0:
+        return 0.0
+    d = (lo - v if v < lo else v - hi) / margin
+    if kind == 0:                                    # gaussian
+        scale = math.sqrt(-2.0 * math.log(value_at_1))
+        s = d * scale
+        return math.exp(-0.5 * (s * s))
+    if kind == 1:                                    # linear
+        s = d * (1.0 - value_at_1)
+        return 1.0 - s if abs(s) < 1.0 else 0.0
+    if kind == 2:                                    # quadratic
+        s = d * math.sqrt(1.0 - value_at_1)
+        return 1.0 - s * s if abs(s) < 1.0 else 0.0
+    if kind == 3:                                    # long_tail
+        scale = math.sqrt(1.0 / value_at_1 - 1.0)
+        s = d * scale
+        return 1.0 / (s * s + 1.0)
+    return 1.0 / (abs(d) * (1.0 / value_at_1 - 1.0) + 1.0)     # reciprocal
 
 
 @njit(cache=True, error_model="numpy")
 def _tolerance_loop(x, lo, hi, margin, kind, value_at_1, out):
     for i in range(x.shape[0]):
-        v = x[i]
-        if not math.isfinite(v):
-            out[i] = 0.0
-        elif lo <= v <= hi:
-            out[i] = 1.0
-        elif margin == 0.0:
-            out[i] = 0.0
-        else:
-            d = (lo - v if v < lo else v - hi) / margin
-            if kind == 0:                                    # gaussian
-                scale = math.sqrt(-2.0 * math.log(value_at_1))
-                s = d * scale
-                out[i] = math.exp(-0.5 * (s * s))
-            elif kind == 1:                                  # linear
-                s = d * (1.0 - value_at_1)
-                out[i] = 1.0 - s if abs(s) < 1.0 else 0.0
-            elif kind == 2:                                  # quadratic
-                s = d * math.sqrt(1.0 - value_at_1)
-                out[i] = 1.0 - s * s if abs(s) < 1.0 else 0.0
-            elif kind == 3:                                  # long_tail
-                scale = math.sqrt(1.0 / value_at_1 - 1.0)
-                s = d * scale
-                out[i] = 1.0 / (s * s + 1.0)
-            else:                                            # reciprocal
-                out[i] = 1.0 / (abs(d) * (1.0 / value_at_1 - 1.0) + 1.0)
+        out[i] = tolerance_of(x[i], lo, hi, margin, kind, value_at_1)
 
 
 def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussian",
@@ -77,7 +84,7 @@ def tolerance(x, bounds=(0.0, 0.0), margin: float = 0.0, sigmoid: str = "gaussia
         raise ValueError(f"bounds: lower bound {lo} exceeds upper bound {hi}")
     if margin < 0:
         raise ValueError(f"margin: must be >= 0, got {margin}")
-    kind = _SIGMOID_CODES.get(sigmoid)
+    kind = SIGMOID_CODES.get(sigmoid)
     if kind is None:
         raise ValueError(f"sigmoid: unknown {sigmoid!r}; valid: {', '.join(SIGMOIDS)}")
     if is_float_vector(x):                        # the common case: float64[n], contiguous
@@ -111,6 +118,24 @@ def bounded(v, lo, hi):
     the compiled loops)."""
     v = v if v > lo else lo
     return v if v < hi else hi
+
+
+@njit(inline="always", error_model="numpy")
+def minimum(a, b):
+    """``np.minimum`` of two floats: NaN if either is NaN, else the smaller; on a tie
+    (-0.0 against +0.0) the second operand, as NumPy's (an inlined block)."""
+    if a != a:
+        return a
+    return a if a < b else b
+
+
+@njit(inline="always", error_model="numpy")
+def clip01(v):
+    """``np.clip(v, 0.0, 1.0)`` of a float: NaN and -0.0 stay as they are, as NumPy's (an
+    inlined block)."""
+    if v < 0.0:
+        return 0.0
+    return 1.0 if v > 1.0 else v
 
 
 @njit(inline="always", error_model="numpy")

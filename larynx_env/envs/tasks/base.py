@@ -186,6 +186,7 @@ class Task:
         w.update({k: check_number(f"weights.{k}", v) for k, v in self.config.weights.items()})
         self.weights = w
         self.targets: dict[str, float] = {}
+        self._term_names = tuple(t.name for t in self.reward_terms())
         self._error_specs = self._make_error_specs()     # the options are fixed from here on
 
     def validate(self) -> None:
@@ -317,6 +318,11 @@ class Task:
             :meth:`reward_terms`. A single env is a batch of one (``n`` = 1).
         """
         return {}
+
+    def named_terms(self, out: np.ndarray) -> dict:
+        """The rows of ``out`` (float64[terms, n], in the order of :meth:`reward_terms`, as a
+        task's compiled terms write them) by term name."""
+        return dict(zip(self._term_names, out))
 
     def reward(self, terms: dict) -> np.ndarray:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""

@@ -1,51 +1,62 @@
-"""Reward-term helpers shared by the tasks (on arrays over envs) and option checks."""
+"""Blocks of the tasks' compiled reward terms, the arrays they take, and option checks."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from numba import njit
 
-from ..rewards import semitones, tolerance
-
-
-def pitch_terms(f0, target, tol_st: float, margin_st: float, coarse_margin_st: float) -> dict:
-    """'pitch' (precise) and 'pitch_coarse' (wide basin) tolerance terms of the f0 error in
-    semitones (float64 arrays over envs)."""
-    err = np.abs(semitones(f0, target))
-    return {
-        "pitch": tolerance(err, (0.0, tol_st), margin_st, "gaussian"),
-        "pitch_coarse": tolerance(err, (0.0, tol_st), coarse_margin_st, "gaussian"),
-    }
+from ..rewards import GAUSSIAN, as_float_vector, semitone, tolerance_of
 
 
-def loudness_terms(spl, target, tol_db: float, margin_db: float, coarse_margin_db: float) -> dict:
-    """'loudness' and 'loudness_coarse' tolerance terms of the SPL error in dB (arrays over
-    envs; a silent env, SPL <= 0 dB, counts as an error of 100 dB)."""
-    spl = np.asarray(spl, dtype=np.float64)
-    err = np.where(spl > 0, np.abs(spl - target), 100.0)
-    return {
-        "loudness": tolerance(err, (0.0, tol_db), margin_db, "gaussian"),
-        "loudness_coarse": tolerance(err, (0.0, tol_db), coarse_margin_db, "gaussian"),
-    }
+@njit(inline="always", error_model="numpy")
+def pitch_pair(f0, target, tol_st, margin_st, coarse_margin_st):
+    """'pitch' (precise) and 'pitch_coarse' (wide basin) of one env: gaussian tolerances of
+    the f0 error in semitones, bounds (0, ``tol_st``), margins ``margin_st`` and
+    ``coarse_margin_st`` (an inlined block of the tasks' compiled terms)."""
+    err = abs(semitone(f0, target))
+    return (tolerance_of(err, 0.0, tol_st, margin_st, GAUSSIAN, 0.1),
+            tolerance_of(err, 0.0, tol_st, coarse_margin_st, GAUSSIAN, 0.1))
 
 
-def effort(action) -> np.ndarray:
-    """Mean squared activation of the first five muscles of each row of ``action``
-    (float64[n, >= 5]), in [0, 1]: float64[n], summed in muscle order."""
-    a = np.asarray(action, dtype=np.float64)
-    if a.shape[0] == 1:              # one env: the same arithmetic on its five floats
-        return np.array([_mean_square(*a[0, :5].tolist())])
-    return _mean_square(*a[:, :5].T)
+@njit(inline="always", error_model="numpy")
+def loudness_pair(spl, target, tol_db, margin_db, coarse_margin_db):
+    """'loudness' and 'loudness_coarse' of one env: gaussian tolerances of the SPL error in
+    dB (a silent env, SPL <= 0 dB, counts as an error of 100 dB; an inlined block)."""
+    err = abs(spl - target) if spl > 0.0 else 100.0
+    return (tolerance_of(err, 0.0, tol_db, margin_db, GAUSSIAN, 0.1),
+            tolerance_of(err, 0.0, tol_db, coarse_margin_db, GAUSSIAN, 0.1))
 
 
-def _mean_square(a0, a1, a2, a3, a4):
-    """(a0² + a1² + a2² + a3² + a4²) / 5, summed left to right (floats or arrays alike)."""
+@njit(inline="always", error_model="numpy")
+def effort_of(action, i, j):
+    """Mean squared activation of the five muscles ``action[i, j:j + 5]``, in [0, 1], summed
+    in muscle order (an inlined block)."""
+    a0, a1, a2, a3, a4 = action[i, j], action[i, j + 1], action[i, j + 2], action[i, j + 3], action[i, j + 4]
     return ((((a0 * a0 + a1 * a1) + a2 * a2) + a3 * a3) + a4 * a4) / 5.0
 
 
-def clip01(x) -> np.ndarray:
-    """``x`` clipped to [0, 1] (float64 array)."""
-    return np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
+def env_vectors(names: tuple, *xs) -> list:
+    """``xs`` (one value per env each) as C-contiguous float64[n] arrays of one length ``n``,
+    what the compiled terms take; ``ValueError`` naming the entry (``names``) whose length
+    differs from the first's."""
+    out = [as_float_vector(x) for x in xs]
+    n = out[0].shape[0]
+    for name, x in zip(names, out):
+        if x.shape[0] != n:
+            raise ValueError(f"{name}: expected {n} values (one per env, as {names[0]}), got {x.shape[0]}")
+    return out
+
+
+def env_actions(action, n: int, width: int) -> np.ndarray:
+    """``action`` as C-contiguous float64[n, >= width] (one row of activations per env);
+    ``ValueError`` naming ``action`` otherwise."""
+    a = action if type(action) is np.ndarray and action.dtype == np.float64 and action.flags.c_contiguous \
+        else np.ascontiguousarray(action, dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] != n or a.shape[1] < width:
+        raise ValueError(f"action: expected float64[{n}, >= {width}] (a row of activations per env), got shape "
+                         f"{a.shape}")
+    return a
 
 
 def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:

@@ -5,12 +5,49 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba import njit
 
 from ...measures import spl_far
 from ...simulate import simulate
+from ..rewards import clip01, minimum
 from .base import RewardTerm
-from .common import check_activation, check_number, clip01, effort
-from .loudness import PitchLoudnessTask
+from .common import check_activation, check_number, effort_of, env_actions, env_vectors
+from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block
+
+_PENALTY_INPUTS = ("lung_pressure", "pressure_needed", "contact_pressure", "dc_flow")
+
+
+@njit(inline="always", error_model="numpy")
+def penalty_block(out, r, i, action, lung_pressure, pressure_needed, contact_pressure, dc_flow, pressure_ref,
+                  contact_ref, dc_ref):
+    """Rows ``r`` to ``r + 5`` of env ``i``'s terms: the six penalties of Hyperfunction (an
+    inlined block)."""
+    out[r, i] = minimum(action[i, 3], action[i, 4])                                 # CT against TA
+    out[r + 1, i] = minimum(action[i, 2], 0.5 * (action[i, 0] + action[i, 1]))      # PCA against LCA, IA
+    out[r + 2, i] = effort_of(action, i, 0)
+    out[r + 3, i] = clip01((lung_pressure - pressure_needed) / pressure_ref)
+    out[r + 4, i] = clip01(contact_pressure / contact_ref)
+    out[r + 5, i] = clip01(dc_flow / dc_ref)
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(f0, target_f0, spl, target_spl, action, lung_pressure, pressure_needed, contact_pressure, dc_flow,
+           tol_st, margin_st, coarse_margin_st, tol_db, margin_db, coarse_margin_db, pressure_ref, contact_ref,
+           dc_ref, out):
+    """Hyperfunction's terms of each env: the goal rows (:func:`goal_block`), then the penalties."""
+    for i in range(f0.shape[0]):
+        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
+                   tol_db, margin_db, coarse_margin_db)
+        penalty_block(out, 4, i, action, lung_pressure[i], pressure_needed[i], contact_pressure[i], dc_flow[i],
+                      pressure_ref, contact_ref, dc_ref)
+
+
+@njit(cache=True, error_model="numpy")
+def _penalties(action, lung_pressure, pressure_needed, contact_pressure, dc_flow, pressure_ref, contact_ref,
+               dc_ref, out):
+    for i in range(action.shape[0]):
+        penalty_block(out, 0, i, action, lung_pressure[i], pressure_needed[i], contact_pressure[i], dc_flow[i],
+                      pressure_ref, contact_ref, dc_ref)
 
 
 @lru_cache(maxsize=16)
@@ -127,21 +164,26 @@ class HyperfunctionTask(PitchLoudnessTask):
             last = self._needed = (self._curve, key, np.interp(target_spl, spl, ps))
         return last[2].copy()
 
+    def _penalty_vectors(self, readout, lung_pressure, targets) -> tuple:
+        return ((lung_pressure, self.pressure_needed(targets["target_spl"]), readout["contact_pressure"],
+                 readout["dc_flow"]))
+
     def penalties(self, readout, action, lung_pressure, targets) -> dict:
         """The penalty terms, in [0, 1] (arrays over envs; arguments as :meth:`terms`)."""
-        a = np.asarray(action, dtype=np.float64)
         c = self.config
-        p_needed = self.pressure_needed(targets["target_spl"])
-        return {
-            "cocontraction_ct_ta": np.minimum(a[:, 3], a[:, 4]),
-            "cocontraction_pca_add": np.minimum(a[:, 2], 0.5 * (a[:, 0] + a[:, 1])),
-            "effort": effort(a),
-            "excess_pressure": clip01((lung_pressure - p_needed) / c.pressure_ref),
-            "collision": clip01(readout["contact_pressure"] / c.contact_ref),
-            "incomplete_closure": clip01(readout["dc_flow"] / c.dc_ref),
-        }
+        ps, needed, contact, dc = env_vectors(_PENALTY_INPUTS, *self._penalty_vectors(readout, lung_pressure, targets))
+        out = np.empty((len(self.PENALTIES), ps.shape[0]))
+        _penalties(env_actions(action, ps.shape[0], 5), ps, needed, contact, dc, c.pressure_ref, c.contact_ref,
+                   c.dc_ref, out)
+        return dict(zip(self.PENALTIES, out))
 
     def terms(self, readout, targets, action, lung_pressure):
-        t = self.goal_terms(readout, targets)
-        t.update(self.penalties(readout, action, lung_pressure, targets))
-        return t
+        c = self.config
+        f0, target_f0, spl, target_spl, ps, needed, contact, dc = env_vectors(
+            GOAL_INPUTS + _PENALTY_INPUTS, readout["f0"], targets["target_f0"], readout["spl"], targets["target_spl"],
+            *self._penalty_vectors(readout, lung_pressure, targets))
+        n = f0.shape[0]
+        out = np.empty((len(self._term_names), n))
+        _terms(f0, target_f0, spl, target_spl, env_actions(action, n, 5), ps, needed, contact, dc,
+               *self.goal_options(), c.pressure_ref, c.contact_ref, c.dc_ref, out)
+        return self.named_terms(out)

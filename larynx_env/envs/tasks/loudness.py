@@ -4,14 +4,73 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..features import Feature
-from ..rewards import semitones
+from ..rewards import semitone
 from .base import RewardTerm, Task
-from .common import check_number, check_range, effort, log_uniform, loudness_terms, pitch_terms
+from .common import (check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, loudness_pair,
+                     pitch_pair)
 
 SPL_TARGET = Feature("target_spl", "dB", 0.0, 150.0, "target far-field SPL")
 F0_TARGET = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
+
+_SPL = ("spl", "target_spl")
+#: the inputs of the pitch-and-loudness goal, in the order of :func:`goal_block`
+GOAL_INPUTS = ("f0", "target_f0", "spl", "target_spl")
+
+
+@njit(cache=True, error_model="numpy")
+def _loudness_terms(spl, target, action, tol_db, margin_db, coarse_margin_db, out):
+    """LoudnessTarget's terms of each env: rows loudness, loudness_coarse, effort of ``out``."""
+    for i in range(spl.shape[0]):
+        out[0, i], out[1, i] = loudness_pair(spl[i], target[i], tol_db, margin_db, coarse_margin_db)
+        out[2, i] = effort_of(action, i, 0)
+
+
+@njit(inline="always", error_model="numpy")
+def loud_enough(spl, target, success_db):
+    """Whether one env sounds (SPL > 0 dB) within ``success_db`` of its target SPL (an
+    inlined block)."""
+    return spl > 0.0 and abs(spl - target) < success_db
+
+
+@njit(cache=True, error_model="numpy")
+def _loudness_success(spl, target, success_db, out):
+    for i in range(spl.shape[0]):
+        out[i] = loud_enough(spl[i], target[i], success_db)
+
+
+@njit(inline="always", error_model="numpy")
+def goal_block(out, i, f0, target_f0, spl, target_spl, tol_st, margin_st, coarse_margin_st, tol_db, margin_db,
+               coarse_margin_db):
+    """Rows 0-3 of env ``i``'s terms: pitch, pitch_coarse, loudness, loudness_coarse (an
+    inlined block of the pitch-and-loudness tasks' terms)."""
+    out[0, i], out[1, i] = pitch_pair(f0, target_f0, tol_st, margin_st, coarse_margin_st)
+    out[2, i], out[3, i] = loudness_pair(spl, target_spl, tol_db, margin_db, coarse_margin_db)
+
+
+@njit(cache=True, error_model="numpy")
+def _pitch_loudness_terms(f0, target_f0, spl, target_spl, action, tol_st, margin_st, coarse_margin_st, tol_db,
+                          margin_db, coarse_margin_db, out):
+    """PitchLoudness' terms of each env: the goal rows (:func:`goal_block`), then effort."""
+    for i in range(f0.shape[0]):
+        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
+                   tol_db, margin_db, coarse_margin_db)
+        out[4, i] = effort_of(action, i, 0)
+
+
+@njit(inline="always", error_model="numpy")
+def goal_met(f0, target_f0, spl, target_spl, success_st, success_db):
+    """Whether one env's f0 is within ``success_st`` semitones and its SPL within
+    ``success_db`` of their targets (an inlined block)."""
+    return abs(semitone(f0, target_f0)) < success_st and loud_enough(spl, target_spl, success_db)
+
+
+@njit(cache=True, error_model="numpy")
+def _pitch_loudness_success(f0, target_f0, spl, target_spl, success_st, success_db, out):
+    for i in range(f0.shape[0]):
+        out[i] = goal_met(f0[i], target_f0[i], spl[i], target_spl[i], success_st, success_db)
 
 
 class LoudnessTargetTask(Task):
@@ -79,13 +138,17 @@ class LoudnessTargetTask(Task):
 
     def terms(self, readout, targets, action, lung_pressure):
         c = self.config
-        t = loudness_terms(readout["spl"], targets["target_spl"], c.tol_db, c.margin_db, c.coarse_margin_db)
-        t["effort"] = effort(action)
-        return t
+        spl, target = env_vectors(_SPL, readout["spl"], targets["target_spl"])
+        out = np.empty((3, spl.shape[0]))
+        _loudness_terms(spl, target, env_actions(action, spl.shape[0], 5), c.tol_db, c.margin_db,
+                        c.coarse_margin_db, out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
-        spl = readout["spl"]
-        return (spl > 0) & (np.abs(spl - targets["target_spl"]) < self.config.success_db)
+        spl, target = env_vectors(_SPL, readout["spl"], targets["target_spl"])
+        out = np.empty(spl.shape[0], dtype=np.bool_)
+        _loudness_success(spl, target, self.config.success_db, out)
+        return out
 
 
 class PitchLoudnessTask(Task):
@@ -157,19 +220,22 @@ class PitchLoudnessTask(Task):
         return {"target_f0": log_uniform(rng, *self.config.f0_range),
                 "target_spl": float(rng.uniform(*self.config.spl_range))}
 
-    def goal_terms(self, readout, targets):
-        """The pitch and loudness terms (arrays over envs), in that order."""
+    def goal_options(self) -> tuple:
+        """The options of :func:`goal_block`: the pitch, then the loudness tolerances and margins."""
         c = self.config
-        t = pitch_terms(readout["f0"], targets["target_f0"], c.tol_st, c.margin_st, c.coarse_margin_st)
-        t.update(loudness_terms(readout["spl"], targets["target_spl"], c.tol_db, c.margin_db, c.coarse_margin_db))
-        return t
+        return c.tol_st, c.margin_st, c.coarse_margin_st, c.tol_db, c.margin_db, c.coarse_margin_db
 
     def terms(self, readout, targets, action, lung_pressure):
-        t = self.goal_terms(readout, targets)
-        t["effort"] = effort(action)
-        return t
+        f0, target_f0, spl, target_spl = env_vectors(GOAL_INPUTS, readout["f0"], targets["target_f0"], readout["spl"],
+                                                     targets["target_spl"])
+        out = np.empty((5, f0.shape[0]))
+        _pitch_loudness_terms(f0, target_f0, spl, target_spl, env_actions(action, f0.shape[0], 5),
+                              *self.goal_options(), out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
-        spl = readout["spl"]
-        return ((np.abs(semitones(readout["f0"], targets["target_f0"])) < self.config.success_st)
-                & (spl > 0) & (np.abs(spl - targets["target_spl"]) < self.config.success_db))
+        f0, target_f0, spl, target_spl = env_vectors(GOAL_INPUTS, readout["f0"], targets["target_f0"], readout["spl"],
+                                                     targets["target_spl"])
+        out = np.empty(f0.shape[0], dtype=np.bool_)
+        _pitch_loudness_success(f0, target_f0, spl, target_spl, self.config.success_st, self.config.success_db, out)
+        return out

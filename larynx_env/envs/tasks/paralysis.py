@@ -5,16 +5,43 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 
 from ...presets import make_lesion
 from ..features import Feature
+from ..rewards import clip01, minimum
 from .base import RewardTerm
-from .common import check_range, clip01, effort
+from .common import check_range, effort_of, env_actions, env_vectors
 from .hyperfunction import HyperfunctionTask
-from .loudness import PitchLoudnessTask
+from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block, goal_met
 
 LESION_SIDE = Feature("lesion_side", "-", -1.0, 1.0, "side of this episode's paralysis: -1 left, +1 right")
 RLN_MUSCLES = ("LCA", "IA", "PCA", "TA")
+
+_INPUTS = GOAL_INPUTS + ("lesion_side", "dc_flow", "contact_pressure")
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(f0, target_f0, spl, target_spl, lesion_side, dc_flow, contact_pressure, action, tol_st, margin_st,
+           coarse_margin_st, tol_db, margin_db, coarse_margin_db, dc_ref, effort_free, contact_ref, out):
+    """ParalysisCompensation's terms of each env: the goal rows (:func:`goal_block`), then
+    closure, the healthy side's effort and co-contraction, collision and the effort of both sides."""
+    for i in range(f0.shape[0]):
+        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
+                   tol_db, margin_db, coarse_margin_db)
+        h = 5 if lesion_side[i] < 0.0 else 0        # the healthy side's first column: right when the left is paralysed
+        out[4, i] = clip01(dc_flow[i] / dc_ref)
+        out[5, i] = clip01((effort_of(action, i, h) - effort_free) / (1.0 - effort_free))
+        out[6, i] = minimum(action[i, h + 3], action[i, h + 4])
+        out[7, i] = clip01(contact_pressure[i] / contact_ref)
+        out[8, i] = 0.5 * (effort_of(action, i, 0) + effort_of(action, i, 5))
+
+
+@njit(cache=True, error_model="numpy")
+def _success(f0, target_f0, spl, target_spl, dc_flow, success_st, success_db, dc_success, out):
+    for i in range(f0.shape[0]):
+        out[i] = goal_met(f0[i], target_f0[i], spl[i], target_spl[i], success_st, success_db) and \
+            dc_flow[i] < dc_success
 
 
 class ParalysisCompensationTask(PitchLoudnessTask):
@@ -106,8 +133,10 @@ class ParalysisCompensationTask(PitchLoudnessTask):
             v = float(getattr(c, name))
             if not v > 0:
                 raise ValueError(f"{name}: expected a number > 0, got {getattr(c, name)!r}")
+            setattr(c, name, v)
         if not 0.0 <= float(c.effort_free) < 1.0:
             raise ValueError(f"effort_free: expected a number in [0, 1), got {c.effort_free!r}")
+        c.effort_free = float(c.effort_free)
         check_range("f0_range", c.f0_range, 30.0, 1000.0)
 
     def draw_targets(self, rng, context):
@@ -119,24 +148,20 @@ class ParalysisCompensationTask(PitchLoudnessTask):
         t["lesion_side"] = -1.0 if side == "left" else 1.0
         return t
 
-    @staticmethod
-    def healthy(action, lesion_side) -> np.ndarray:
-        """The healthy side's 5 activations of each 10-activation row of ``action``
-        (float64[n, 10]), given each env's ``lesion_side`` (-1 left, +1 right)."""
-        a = np.asarray(action, dtype=np.float64)
-        return np.where(np.asarray(lesion_side)[:, None] < 0, a[:, 5:10], a[:, :5])
-
     def terms(self, readout, targets, action, lung_pressure):
         c = self.config
-        t = self.goal_terms(readout, targets)
-        a = np.asarray(action, dtype=np.float64)
-        h = self.healthy(a, targets["lesion_side"])
-        t["incomplete_closure"] = clip01(readout["dc_flow"] / c.dc_ref)
-        t["healthy_hyperfunction"] = clip01((effort(h) - c.effort_free) / (1.0 - c.effort_free))
-        t["healthy_cocontraction"] = np.minimum(h[:, 3], h[:, 4])
-        t["collision"] = clip01(readout["contact_pressure"] / c.contact_ref)
-        t["effort"] = 0.5 * (effort(a[:, :5]) + effort(a[:, 5:10]))
-        return t
+        inputs = env_vectors(_INPUTS, readout["f0"], targets["target_f0"], readout["spl"], targets["target_spl"],
+                             targets["lesion_side"], readout["dc_flow"], readout["contact_pressure"])
+        n = inputs[0].shape[0]
+        out = np.empty((len(self._term_names), n))
+        _terms(*inputs, env_actions(action, n, 10), *self.goal_options(), c.dc_ref, c.effort_free, c.contact_ref,
+               out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
-        return super().success(readout, targets) & (readout["dc_flow"] < self.config.dc_success)
+        c = self.config
+        inputs = env_vectors(GOAL_INPUTS + ("dc_flow",), readout["f0"], targets["target_f0"], readout["spl"],
+                             targets["target_spl"], readout["dc_flow"])
+        out = np.empty(inputs[0].shape[0], dtype=np.bool_)
+        _success(*inputs, c.success_st, c.success_db, c.dc_success, out)
+        return out

@@ -5,13 +5,31 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..features import Feature
-from ..rewards import semitones
+from ..rewards import semitone
 from .base import RewardTerm, Task
-from .common import check_number, check_range, effort, log_uniform, pitch_terms
+from .common import check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, pitch_pair
 
 _F0 = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
+
+_INPUTS = ("f0", "target_f0")
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(f0, target, action, tol_st, margin_st, coarse_margin_st, out):
+    """PitchTarget's terms of each env: rows pitch, pitch_coarse, effort of ``out``."""
+    for i in range(f0.shape[0]):
+        out[0, i], out[1, i] = pitch_pair(f0[i], target[i], tol_st, margin_st, coarse_margin_st)
+        out[2, i] = effort_of(action, i, 0)
+
+
+@njit(cache=True, error_model="numpy")
+def _success(f0, target, success_st, out):
+    """Whether each env's f0 is within ``success_st`` semitones of its target."""
+    for i in range(f0.shape[0]):
+        out[i] = abs(semitone(f0[i], target[i])) < success_st
 
 
 class PitchTargetTask(Task):
@@ -68,12 +86,17 @@ class PitchTargetTask(Task):
 
     def terms(self, readout, targets, action, lung_pressure):
         c = self.config
-        t = pitch_terms(readout["f0"], targets["target_f0"], c.tol_st, c.margin_st, c.coarse_margin_st)
-        t["effort"] = effort(action)
-        return t
+        f0, target = env_vectors(_INPUTS, readout["f0"], targets["target_f0"])
+        out = np.empty((3, f0.shape[0]))
+        _terms(f0, target, env_actions(action, f0.shape[0], 5), c.tol_st, c.margin_st, c.coarse_margin_st, out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
-        return np.abs(semitones(readout["f0"], targets["target_f0"])) < self.config.success_st
+        f0, target = env_vectors(_INPUTS, readout["f0"], targets["target_f0"])
+        out = np.empty(f0.shape[0], dtype=np.bool_)
+        _success(f0, target, self.config.success_st, out)
+        return out
+
 
 
 CONTOURS = ("glide_up", "glide_down", "rise_fall", "fall_rise")

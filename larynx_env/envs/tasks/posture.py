@@ -4,12 +4,30 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ...posture import posture
 from ..features import Feature
-from ..rewards import SIGMOIDS, tolerance
+from ..rewards import SIGMOID_CODES, SIGMOIDS, tolerance_of
 from .base import RewardTerm, Task
-from .common import check_number, check_range, effort
+from .common import check_number, check_range, effort_of, env_actions, env_vectors
+
+_INPUTS = ("strain", "target_strain", "vp_distance", "target_vp_distance")
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(strain, target_strain, vp, target_vp, action, strain_tol, strain_margin, vp_tol, vp_margin, kind, out):
+    """Posture's terms of each env: rows strain, vp_distance, effort (``kind``: the sigmoid's code)."""
+    for i in range(strain.shape[0]):
+        out[0, i] = tolerance_of(abs(strain[i] - target_strain[i]), 0.0, strain_tol, strain_margin, kind, 0.1)
+        out[1, i] = tolerance_of(abs(vp[i] - target_vp[i]), 0.0, vp_tol, vp_margin, kind, 0.1)
+        out[2, i] = effort_of(action, i, 0)
+
+
+@njit(cache=True, error_model="numpy")
+def _success(strain, target_strain, vp, target_vp, strain_tol, vp_tol, out):
+    for i in range(strain.shape[0]):
+        out[i] = abs(strain[i] - target_strain[i]) <= strain_tol and abs(vp[i] - target_vp[i]) <= vp_tol
 
 
 class PostureTask(Task):
@@ -124,17 +142,21 @@ class PostureTask(Task):
         p = posture(a, duration=1.0, params=context.params)
         return {"target_strain": 100.0 * p.strain, "target_vp_distance": p.vp_distance_pct}
 
+    def _inputs(self, readout, targets) -> list:
+        return env_vectors(_INPUTS, readout["strain"], targets["target_strain"], readout["vp_distance"],
+                           targets["target_vp_distance"])
+
     def terms(self, readout, targets, action, lung_pressure):
         c = self.config
-        return {
-            "strain": tolerance(np.abs(readout["strain"] - targets["target_strain"]), (0.0, c.strain_tol),
-                                c.strain_margin, c.sigmoid),
-            "vp_distance": tolerance(np.abs(readout["vp_distance"] - targets["target_vp_distance"]),
-                                     (0.0, c.vp_tol), c.vp_margin, c.sigmoid),
-            "effort": effort(action),
-        }
+        inputs = self._inputs(readout, targets)
+        out = np.empty((3, inputs[0].shape[0]))
+        _terms(*inputs, env_actions(action, inputs[0].shape[0], 5), c.strain_tol, c.strain_margin, c.vp_tol,
+               c.vp_margin, SIGMOID_CODES[c.sigmoid], out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
         c = self.config
-        return ((np.abs(readout["strain"] - targets["target_strain"]) <= c.strain_tol)
-                & (np.abs(readout["vp_distance"] - targets["target_vp_distance"]) <= c.vp_tol))
+        inputs = self._inputs(readout, targets)
+        out = np.empty(inputs[0].shape[0], dtype=np.bool_)
+        _success(*inputs, c.strain_tol, c.vp_tol, out)
+        return out

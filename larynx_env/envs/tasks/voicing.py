@@ -4,16 +4,43 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ...clinical import rff
 from ..features import Feature
-from ..rewards import tolerance
+from ..rewards import GAUSSIAN, tolerance_of
 from .base import RewardTerm, Task
-from .common import check_number, effort
+from .common import check_number, effort_of, env_actions, env_vectors
 
 #: upper bound of ``time_to_switch`` (s): its observation bound and the default of the
 #: ``max_time_to_switch`` option (v0, v1); v1 reports it when no switch lies ahead
 MAX_TIME_TO_SWITCH = 2.0
+
+_INPUTS = ("f0", "voicing", "ag_min", "target_voiced")
+
+
+@njit(inline="always", error_model="numpy")
+def voiced_decision(f0, voicing):
+    """The voicing decision of one env: f0 > 0 and voicing >= 0.5 (an inlined block)."""
+    return f0 > 0.0 and voicing >= 0.5
+
+
+@njit(cache=True, error_model="numpy")
+def _terms(f0, voicing, ag_min, target_voiced, action, out):
+    """VoicingGesture's terms of each env: rows voicing_match, abduction, effort, voicing_decision."""
+    for i in range(f0.shape[0]):
+        voiced = target_voiced[i] > 0.5
+        strength = voicing[i] if f0[i] > 0.0 else 0.0          # 0 when unvoiced
+        out[0, i] = strength if voiced else tolerance_of(strength, 0.0, 0.3, 0.4, GAUSSIAN, 0.1)
+        out[1, i] = 0.0 if voiced else tolerance_of(-ag_min[i], -1e9, -5.0, 5.0, GAUSSIAN, 0.1)
+        out[2, i] = effort_of(action, i, 0)
+        out[3, i] = 1.0 if voiced_decision(f0[i], voicing[i]) == voiced else 0.0     # the decision is right
+
+
+@njit(cache=True, error_model="numpy")
+def _success(f0, voicing, target_voiced, out):
+    for i in range(f0.shape[0]):
+        out[i] = voiced_decision(f0[i], voicing[i]) == (target_voiced[i] > 0.5)
 
 
 class VoicingGestureTask(Task):
@@ -148,22 +175,19 @@ class VoicingGestureTask(Task):
         return {"target_voiced": float(self._voiced[k]),
                 "time_to_switch": float(min(cap, self._edges[k + 1] - t))}
 
-    @staticmethod
-    def is_voiced(readout, f0_on=None) -> np.ndarray:
-        """The voicing decision of each env: f0 > 0 (``f0_on``, if known already) and voicing >= 0.5."""
-        return (readout["f0"] > 0.0 if f0_on is None else f0_on) & (readout["voicing"] >= 0.5)
-
     def terms(self, readout, targets, action, lung_pressure):
-        voiced = targets["target_voiced"] > 0.5
-        f0_on = readout["f0"] > 0.0
-        strength = np.where(f0_on, readout["voicing"], 0.0)   # 0 when unvoiced
-        match = np.where(voiced, strength, tolerance(strength, (0.0, 0.3), 0.4))
-        abd = np.where(voiced, 0.0, tolerance(-readout["ag_min"], (-1e9, -5.0), 5.0))
-        decision = (self.is_voiced(readout, f0_on) == voiced).astype(np.float64)   # the decision is right
-        return {"voicing_match": match, "abduction": abd, "effort": effort(action), "voicing_decision": decision}
+        f0, voicing, ag_min, target = env_vectors(_INPUTS, readout["f0"], readout["voicing"], readout["ag_min"],
+                                                  targets["target_voiced"])
+        out = np.empty((4, f0.shape[0]))
+        _terms(f0, voicing, ag_min, target, env_actions(action, f0.shape[0], 5), out)
+        return self.named_terms(out)
 
     def success(self, readout, targets):
-        return self.is_voiced(readout) == (targets["target_voiced"] > 0.5)
+        f0, voicing, target = env_vectors(_INPUTS[:2] + _INPUTS[3:], readout["f0"], readout["voicing"],
+                                          targets["target_voiced"])
+        out = np.empty(f0.shape[0], dtype=np.bool_)
+        _success(f0, voicing, target, out)
+        return out
 
     def wants_episode_output(self) -> bool:
         return self.config.rff_info
