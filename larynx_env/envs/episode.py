@@ -172,13 +172,7 @@ class Episodes:
         n = self.n
         readout = self._readout
         if self.error_names:
-            nt = len(self.target_names)
-            err = task.error_values(readout, {k: targets[:, j] for j, k in enumerate(self.target_names)})
-            full = np.empty((n, nt + len(self.error_names)))
-            full[:, :nt] = targets
-            for j, k in enumerate(self.error_names, nt):
-                full[:, j] = err[k]
-            targets = full
+            targets = task.append_errors(self.values, self.value_index, targets, self.target_names)
         by_name = {k: targets[:, j] for j, k in self._target_columns}
         if rewarded:
             terms = task.terms(readout, by_name, action, lung_pressure)

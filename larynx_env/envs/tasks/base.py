@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..features import Feature
-from ..rewards import as_float_vector, bounded, is_float_vector, semitone
+from ..rewards import as_float_vector, bounded, semitone
 from .common import check_activation, check_number
 
 
@@ -42,12 +42,14 @@ class ErrorFeature:
         f, k = self.feature, self.knee
         if k <= 0.0:
             return f
-        return Feature(f.name, f.unit, _compress(f.low, k), _compress(f.high, k),
+        return Feature(f.name, f.unit, compressed(f.low, k), compressed(f.high, k),
                        f"{f.description}; observed log-compressed, sign(e) k ln(1 + |e| / k), k = {k:g} {f.unit}")
 
 
-def _compress(v: float, knee: float) -> float:
-    """sign(v) · knee · ln(1 + |v| / knee) of a Python float (libm's log1p)."""
+@njit(inline="always", error_model="numpy")
+def compressed(v, knee):
+    """sign(v) · knee · ln(1 + |v| / knee) of a float (libm's log1p; an inlined block, also
+    called from Python for the bounds)."""
     return math.copysign(knee * math.log1p(abs(v) / knee), v)
 
 
@@ -73,31 +75,49 @@ ERROR_FEATURES = {
 _ERROR_KINDS = {"semitones": 0, "db": 1, "difference": 2}
 
 
+@njit(inline="always", error_model="numpy")
+def error_of(m, t, kind, lo, hi, knee):
+    """The signed error of one env, measured ``m`` against target ``t``, clipped to [lo, hi]
+    and compressed where ``knee`` > 0 (``kind``: a code of :data:`_ERROR_KINDS`; an inlined
+    block)."""
+    if kind == 0:
+        v = semitone(m, t)                          # -48 st when unvoiced: clipped to lo
+    elif kind == 1:
+        v = m - t if m > 0.0 else lo                # silent (or NaN): lo
+    else:
+        v = m - t
+    v = bounded(v if math.isfinite(v) else lo, lo, hi)
+    return compressed(v, knee) if knee > 0.0 else v
+
+
 @njit(cache=True, error_model="numpy")
-def _error_loop(measured, target, kind, lo, hi, out):
+def _error_loop(measured, target, kind, lo, hi, knee, out):
     for i in range(measured.shape[0]):
-        m, t = measured[i], target[i]
-        if kind == 0:
-            v = semitone(m, t)                          # -48 st when unvoiced: clipped to lo
-        elif kind == 1:
-            v = m - t if m > 0.0 else lo                # silent (or NaN): lo
-        else:
-            v = m - t
-        out[i] = bounded(v if math.isfinite(v) else lo, lo, hi)
+        out[i] = error_of(measured[i], target[i], kind, lo, hi, knee)
+
+
+@njit(cache=True, error_model="numpy")
+def _append_errors(values, targets, columns, kinds, bounds, out):
+    """``out[i]`` = ``targets[i]``, then error j of env i for each row j of ``columns``
+    (its value and target column), ``kinds`` and ``bounds`` (lo, hi, knee)."""
+    nt = targets.shape[1]
+    for i in range(out.shape[0]):
+        for j in range(nt):
+            out[i, j] = targets[i, j]
+        for j in range(kinds.shape[0]):
+            out[i, nt + j] = error_of(values[i, columns[j, 0]], targets[i, columns[j, 1]], kinds[j], bounds[j, 0],
+                                      bounds[j, 1], bounds[j, 2])
 
 
 def error_values(e: ErrorFeature, measured, target, out: np.ndarray | None = None) -> np.ndarray:
-    """The signed error ``e`` of each env, clipped to its bounds (float64 arrays over envs),
-    into ``out`` (float64[n], C-contiguous) if given."""
-    lo, hi = e.feature.low, e.feature.high
+    """The signed error ``e`` of each env, clipped to its bounds and compressed by its knee
+    (float64 arrays over envs), into ``out`` (float64[n], C-contiguous) if given."""
     measured = as_float_vector(measured)
     target = as_float_vector(target)
     if measured.shape != target.shape:
         measured, target = (np.ascontiguousarray(x) for x in np.broadcast_arrays(measured, target))
     v = np.empty(measured.shape[0]) if out is None else out
-    _error_loop(measured, target, _ERROR_KINDS[e.kind], float(lo), float(hi), v)
-    if e.knee > 0.0:      # math.log1p per entry, not np.log1p (its SIMD form may round differently)
-        v[:] = [_compress(x, e.knee) for x in v.tolist()]
+    _error_loop(measured, target, _ERROR_KINDS[e.kind], float(e.feature.low), float(e.feature.high), float(e.knee), v)
     return v
 
 
@@ -188,6 +208,7 @@ class Task:
         self.targets: dict[str, float] = {}
         self._term_names = tuple(t.name for t in self.reward_terms())
         self._error_specs = self._make_error_specs()     # the options are fixed from here on
+        self._error_plan = None                           # append_errors' columns, kinds and bounds
 
     def validate(self) -> None:
         """Check (and normalise) the options in ``self.config``; raise ``ValueError`` naming the bad one.
@@ -260,6 +281,28 @@ class Task:
         """The observation entries of :meth:`error_specs` (appended after the targets)."""
         return tuple(e.observed for e in self.error_specs())
 
+    def append_errors(self, values: np.ndarray, value_index: dict, targets: np.ndarray,
+                      target_names: tuple) -> np.ndarray:
+        """``targets`` with the signed errors of :meth:`error_specs` appended (what
+        :meth:`error_values` gives, in one compiled loop over envs).
+
+        ``values`` is float64[n, m], the features of each env with columns ``value_index``
+        (name -> column), ``targets`` float64[n, len(target_names)]; returns float64[n,
+        len(target_names) + len(error_specs())].
+        """
+        plan = self._error_plan
+        if plan is None or plan[0] is not value_index or plan[1] != target_names:
+            specs = self._error_specs
+            columns = np.array([[value_index[e.measured], target_names.index(e.target)] for e in specs],
+                               dtype=np.int64).reshape(-1, 2)
+            kinds = np.array([_ERROR_KINDS[e.kind] for e in specs], dtype=np.int64)
+            bounds = np.array([[e.feature.low, e.feature.high, e.knee] for e in specs], dtype=np.float64).reshape(-1, 3)
+            plan = self._error_plan = (value_index, target_names, columns, kinds, bounds)
+        targets = np.ascontiguousarray(targets, dtype=np.float64)
+        out = np.empty((targets.shape[0], targets.shape[1] + plan[3].shape[0]))
+        _append_errors(values, targets, plan[2], plan[3], plan[4], out)
+        return out
+
     def error_values(self, readout, targets) -> dict:
         """The signed errors of this step (``{}`` with ``error_features`` off), clipped to their bounds.
 
@@ -328,10 +371,12 @@ class Task:
         """The weighted sum of the :meth:`terms` (float64 over envs; summed in the terms' order)."""
         w = self.weights
         r = 0
-        if all(is_float_vector(v) and v.shape == (1,) for v in terms.values()):
-            for k, v in terms.items():       # one env: the same arithmetic on its float
+        try:                        # one env (each term one element): the same arithmetic on its floats
+            for k, v in terms.items():
                 r = r + w[k] * v.item()
             return np.array([r], dtype=np.float64)
+        except (AttributeError, ValueError):     # a term of several envs (or a Python number)
+            r = 0
         for k, v in terms.items():
             r = r + w[k] * v
         return np.asarray(r, dtype=np.float64)

@@ -8,6 +8,8 @@ from numba import njit
 
 from ..rewards import GAUSSIAN, as_float_vector, semitone, tolerance_of
 
+_FLOAT64 = np.dtype(np.float64)
+
 
 @njit(inline="always", error_model="numpy")
 def pitch_pair(f0, target, tol_st, margin_st, coarse_margin_st):
@@ -40,11 +42,13 @@ def env_vectors(names: tuple, *xs) -> list:
     """``xs`` (one value per env each) as C-contiguous float64[n] arrays of one length ``n``,
     what the compiled terms take; ``ValueError`` naming the entry (``names``) whose length
     differs from the first's."""
-    out = [as_float_vector(x) for x in xs]
-    n = out[0].shape[0]
-    for name, x in zip(names, out):
-        if x.shape[0] != n:
-            raise ValueError(f"{name}: expected {n} values (one per env, as {names[0]}), got {x.shape[0]}")
+    out = [x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 1 and x.flags.c_contiguous
+           else as_float_vector(x) for x in xs]
+    n = out[0].shape
+    if any([x.shape != n for x in out]):
+        bad = next(k for k, x in zip(names, out) if x.shape != n)
+        raise ValueError(f"{bad}: expected {n[0]} values (one per env, as {names[0]}), got "
+                         f"{out[names.index(bad)].shape[0]}")
     return out
 
 
