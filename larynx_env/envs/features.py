@@ -459,32 +459,24 @@ def posture_features(state: np.ndarray, x02_rest: float) -> dict:
     }
 
 
-class Readout(Mapping):
+class Readout(dict):
     """What a task reads of a step of ``n`` envs: feature name -> float64[n].
 
-    The columns of a values array ``values[n, m]`` (``index``: name -> column), each made
-    (as a view) when it is looked up, so that a task reads only the features it needs; a
-    single env is a batch of one (``n`` = 1).
+    The columns of a values array ``values[n, m]`` (``index``: name -> column), as views
+    made once: they follow the array, which the env writes in place each step, and a
+    lookup is a dict's. A single env is a batch of one (``n`` = 1).
     """
 
     __slots__ = ("values", "index")
 
     def __init__(self, values: np.ndarray, index: Mapping):
+        super().__init__((k, values[:, j]) for k, j in index.items())
         self.values, self.index = values, index
 
     @classmethod
     def of_one(cls, feats: Mapping) -> "Readout":
         """The readout of one env (``n`` = 1) from its features ``name -> float``."""
         return cls(np.array([list(feats.values())], dtype=np.float64), _index(tuple(feats)))
-
-    def __getitem__(self, key):
-        return self.values[:, self.index[key]]
-
-    def __iter__(self):
-        return iter(self.index)
-
-    def __len__(self):
-        return len(self.index)
 
 
 @lru_cache(maxsize=64)
