@@ -196,3 +196,35 @@ def test_background_signatures_are_those_a_step_compiles():
         sig = tuple(disp.typeof_pyval(a) for a in args)
         assert sig in disp.overloads, (disp.py_func.__name__, sig, list(disp.overloads))
     v.close()
+
+
+def test_ahead_signatures_are_those_a_reset_and_step_compile(monkeypatch):
+    """What the vector env hands a child before its envs exist (the window analysis and
+    the noise draws) has the argument types that its envs' reset and step pass."""
+    import larynx_env.vector.env as venv
+    from larynx_env.physics import normal
+    seen = {}
+    ahead = {disp.py_func.__name__: tuple(disp.typeof_pyval(a) for a in args) for disp, args in venv._ahead_calls()}
+
+    def recording(module, name):
+        orig = getattr(module, name)
+
+        def call(*args):
+            seen.setdefault(orig.py_func.__name__, set()).add(tuple(orig.typeof_pyval(a) for a in args))
+            return orig(*args)
+        monkeypatch.setattr(module, name, call)
+
+    recording(F, "window_features")
+    recording(normal, "_fill")
+    recording(venv, "fill_rows")
+    v = LarynxVectorEnv("Larynx/PitchTarget-v0", 3, threads=1)
+    v.reset(seed=0)
+    for _ in range(2):
+        v.step(v.action_space.sample())
+    v.close()
+    assert set(ahead) == {"window_features", "_fill", "fill_rows"} == set(seen)
+    for name, sig in ahead.items():
+        assert seen[name] == {sig}, (name, sig, seen[name])
+    assert venv._phonation_task("PitchTarget-v0") and venv._phonation_task("Larynx/Hyperfunction-v1")
+    assert not venv._phonation_task("Posture-v1") and not venv._phonation_task(None)
+    assert not venv._phonation_task("NoSuchTask")

@@ -410,6 +410,15 @@ def analysis_args(n: int, x02_rest: float, distance: float = 0.3, fs: float = FS
     return float(x02_rest), float(distance), float(fs), w, nfft, lag_lo, lag_hi, nfft_ac
 
 
+def window_call(n_out: int = L.N_OUT) -> tuple:
+    """``(window_features, args)``: arguments of the types an env's window analysis passes
+    (a strided window of its buffer, the analysis constants, a row of the episode core), to
+    compile it ahead (e.g. in :mod:`larynx_env.vector.precompile`)."""
+    n = 441
+    buf = np.zeros((n_out, n + 1))
+    return window_features, (buf[:, :-1], *analysis_args(n, 0.0), np.zeros(len(PHONATION_NAMES)))
+
+
 def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS,
                             out: np.ndarray | None = None) -> np.ndarray:
     """Phonation features of a batch of windows, float64[B, len(PHONATION_NAMES)] (unclipped).

@@ -37,7 +37,7 @@ else:
     _TABLES = (np.asarray(ki_double, dtype=np.uint64), np.asarray(wi_double, dtype=np.float64),
                np.asarray(fi_double, dtype=np.float64))
 
-__all__ = ["standard_normal_into", "state_address", "compiled_draws",
+__all__ = ["standard_normal_into", "state_address", "compiled_draws", "compile_calls",
            "fill_rows", "ROW_ZERO", "ROW_DRAW", "ROW_SKIP"]
 
 # PCG_DEFAULT_MULTIPLIER_128 of NumPy's pcg64.h
@@ -145,6 +145,14 @@ def fill_rows(addresses, mode, out):
             _fill(addresses[b], out[b])
         elif mode[b] == ROW_ZERO:
             out[b, :] = 0.0
+
+
+def compile_calls() -> list:
+    """``(dispatcher, args)`` of :func:`fill_rows` and its single-generator form, with
+    arguments of the types the envs pass (to compile them ahead, e.g. in
+    :mod:`larynx_env.vector.precompile`)."""
+    return [(_fill, (np.uint64(1), np.zeros(1))),
+            (fill_rows, (np.zeros(1, dtype=np.uint64), np.zeros(1, dtype=np.int8), np.zeros((1, 1))))]
 
 
 _checked: bool | None = None

@@ -29,13 +29,14 @@ from .. import layout as L
 from ..envs import features as F
 from ..envs.episode import ENDED, Episodes
 from ..envs.larynx import LarynxEnv, real_array
+from ..envs.tasks import TASKS
 from ..envs.tasks.base import Task
 from ..constants import FS, N_TR
 from ..simulator import SimulationError, divergence_error, onset_ramp, posture_divergence_error
 from ..validation import kernel_array
 from ..physics.bilateral_kernel import MP_SIZE, advance_bilateral_batch
 from ..physics.tissue import N_TISSUE_PARAMS, N_TISSUES
-from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, fill_rows, state_address
+from ..physics.normal import ROW_DRAW, ROW_SKIP, ROW_ZERO, compile_calls, fill_rows, state_address
 from . import precompile
 from .kernel import advance_batch, advance_block, advance_blocks, advance_each, block_size, posture_batch
 from .threads import clamp_threads, launch_numba_threads, numba_threads, thread_policy
@@ -50,6 +51,22 @@ def _env_spec(env_id: str):
     if spec.entry_point not in (ENTRY_POINT, "larynx_env.envs.larynx:LarynxEnv", LarynxEnv):
         raise ValueError(f"env_id: {env_id!r} is not a larynx environment")
     return spec
+
+
+def _phonation_task(task) -> bool:
+    """Whether ``task`` (a task's name or registered version, or a Task) simulates phonation;
+    False when it is not known."""
+    if isinstance(task, Task):
+        return bool(task.phonation)
+    cls = TASKS.get(split_versioned(task)[0]) if isinstance(task, str) else None
+    return bool(cls is not None and cls.phonation)
+
+
+def _ahead_calls() -> list:
+    """The single-env kernels a phonation env's first reset and step compile after the
+    physics, with arguments of the types the envs pass them: the window analysis and the
+    noise draws (they need neither the physics nor one another)."""
+    return [F.window_call(), *compile_calls()]
 
 
 def make_vector(num_envs: int = 1, task: str = "PitchTarget", max_episode_steps=None, **kwargs):
@@ -180,6 +197,10 @@ class LarynxVectorEnv(VectorEnv):
                              "per-env recording); use gymnasium.vector.SyncVectorEnv of LarynxEnv for it")
         self.env_id = env_id
         self.num_envs = int(num_envs)
+        # on a cold numba cache, the window analysis and the noise draws, which the first reset
+        # and step compile after the physics, compile meanwhile in a background process; the
+        # envs then load them from the cache (vector.precompile)
+        self._ahead_job = precompile.start(_ahead_calls()) if _phonation_task(kwargs.get("task")) else None
         self.envs = [LarynxEnv(render_mode=render_mode, max_episode_steps=max_episode_steps, **kwargs)
                      for _ in range(self.num_envs)]
         if self.envs[0].task.wants_episode_output():

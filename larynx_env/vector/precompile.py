@@ -9,6 +9,10 @@ steps its envs one at a time with the single-env kernels, which the env's reset 
 compiled already and which give the same bits (``advance_blocks`` equals a loop of
 ``physics.kernel.advance`` bit for bit), until :func:`ready` says the child is done; the
 next step loads the batched kernels from the cache. A warm cache starts no process.
+Before its envs exist, the vector env of a phonation task also starts a child for the
+single-env kernels that its first reset and step compile after the physics and that do
+not need it (the window analysis, the noise draws): the parent compiles the posture model
+and ``advance`` meanwhile, and then loads them from the cache.
 
 It never stops a run: if the child fails (or cannot be started), the kernels are compiled
 in this process at their next call, as without it. No compilation in the background
