@@ -94,6 +94,29 @@ def test_error_values_are_numpys_formula(name):
         assert error_values(e, measured, target, out=out) is out and out.tobytes() == want.tobytes()
 
 
+@pytest.mark.parametrize("name, knee", [("Hyperfunction-v1", {}), ("Posture-v1", {}),
+                                        ("Posture-v1", {"strain_error": 0.1, "vp_distance_error": 0.4})])
+def test_append_errors_is_error_values(name, knee):
+    """The episode core's one-loop form (Task.append_errors: the targets, then every error
+    entry, the knee's compression included) equals the targets and Task.error_values."""
+    from larynx_env.envs.tasks import make_task
+    task = make_task(name, error_knee=knee)
+    rng = np.random.default_rng(7)
+    n = 300
+    names = ("f0", "spl", "strain", "vp_distance", "voicing")
+    values = _nasty(rng, (n, len(names))) * 60.0 + rng.choice([0.0, 120.0], (n, len(names)))
+    index = {k: j for j, k in enumerate(names)}
+    tnames = tuple(f.name for f in task.target_features)
+    targets = np.abs(rng.normal(100.0, 40.0, (n, len(tnames))))
+    got = task.append_errors(values, index, targets, tnames)
+    want = task.error_values({k: values[:, j] for k, j in index.items()},
+                             {k: targets[:, j] for j, k in enumerate(tnames)})
+    assert got.shape == (n, len(tnames) + len(want)) and list(want) == [e.name for e in task.error_features()]
+    assert got[:, :len(tnames)].tobytes() == targets.tobytes()
+    for j, k in enumerate(want, len(tnames)):
+        assert got[:, j].tobytes() == want[k].tobytes(), k
+
+
 def test_reset_computes_no_reward_terms(monkeypatch):
     env = make_quiet("Larynx/Hyperfunction-v1").unwrapped
     calls = []
@@ -103,3 +126,15 @@ def test_reset_computes_no_reward_terms(monkeypatch):
     assert calls == [] and set(info["reward_terms"].values()) == {0.0}
     _, r, *_, info = env.step(env.action_space.sample())
     assert calls == [1] and r == sum(env.task.weights[k] * v for k, v in info["reward_terms"].items())
+
+
+def test_readout_follows_its_array_in_pickles_and_copies():
+    """The readout's columns are views of the core's values, in a pickled or copied core too."""
+    import copy
+    import pickle
+    ep = Episodes(2, None, 5, ("a", "b"), (), ())
+    for clone in (ep, pickle.loads(pickle.dumps(ep)), copy.deepcopy(ep), copy.copy(ep.readout())):
+        values = clone.values
+        r = clone.readout() if isinstance(clone, Episodes) else clone
+        values[:] = [[1.0, 2.0], [3.0, 4.0]]
+        assert r["b"].tolist() == [2.0, 4.0] and np.shares_memory(r["a"], values)

@@ -482,6 +482,10 @@ class Readout(dict):
         super().__init__((k, values[:, j]) for k, j in index.items())
         self.values, self.index = values, index
 
+    def __reduce__(self):
+        # rebuilt from its array (a pickle or copy of the env keeps them one), not its views' copies
+        return type(self), (self.values, self.index)
+
     @classmethod
     def of_one(cls, feats: Mapping) -> "Readout":
         """The readout of one env (``n`` = 1) from its features ``name -> float``."""
