@@ -9,12 +9,16 @@
 """
 from __future__ import annotations
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
 from conftest import make_quiet
 from larynx_env.envs import features as F
 from larynx_env.envs.episode import Episodes
+from larynx_env.envs.tasks import make_task
 from larynx_env.envs.tasks.base import ERROR_FEATURES, ErrorFeature, error_values
 from larynx_env.envs.rewards import semitones
 
@@ -99,7 +103,6 @@ def test_error_values_are_numpys_formula(name):
 def test_append_errors_is_error_values(name, knee):
     """The episode core's one-loop form (Task.append_errors: the targets, then every error
     entry, the knee's compression included) equals the targets and Task.error_values."""
-    from larynx_env.envs.tasks import make_task
     task = make_task(name, error_knee=knee)
     rng = np.random.default_rng(7)
     n = 300
@@ -130,8 +133,6 @@ def test_reset_computes_no_reward_terms(monkeypatch):
 
 def test_readout_follows_its_array_in_pickles_and_copies():
     """The readout's columns are views of the core's values, in a pickled or copied core too."""
-    import copy
-    import pickle
     ep = Episodes(2, None, 5, ("a", "b"), (), ())
     for clone in (ep, pickle.loads(pickle.dumps(ep)), copy.deepcopy(ep), copy.copy(ep.readout())):
         values = clone.values

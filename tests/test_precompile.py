@@ -15,7 +15,10 @@ import time
 import numpy as np
 
 from larynx_env.envs import features as F
+from larynx_env.envs import larynx as LX
+from larynx_env.physics import normal
 from larynx_env.vector import LarynxVectorEnv, precompile
+from larynx_env.vector import env as venv
 from test_vector import run_both, same
 
 
@@ -200,9 +203,8 @@ def test_background_signatures_are_those_a_step_compiles():
 
 def test_ahead_signatures_are_those_a_reset_and_step_compile(monkeypatch):
     """What the vector env hands a child before its envs exist (the window analysis and
-    the noise draws) has the argument types that its envs' reset and step pass."""
-    import larynx_env.vector.env as venv
-    from larynx_env.physics import normal
+    the noise draws) has the argument types that its envs' first reset and steps pass on
+    a cold cache (the warm-up's features, the noise's self-check, the env-by-env steps)."""
     seen = {}
     ahead = {disp.py_func.__name__: tuple(disp.typeof_pyval(a) for a in args) for disp, args in venv._ahead_calls()}
 
@@ -217,11 +219,18 @@ def test_ahead_signatures_are_those_a_reset_and_step_compile(monkeypatch):
     recording(F, "window_features")
     recording(normal, "_fill")
     recording(venv, "fill_rows")
+    # as in a fresh process: the reset's warm-up and the noise's self-check not yet cached,
+    # the first steps env by env (the batched kernels being compiled)
+    LX._warmup.cache_clear()
+    LX._warmup_features.cache_clear()
+    monkeypatch.setattr(normal, "_checked", None)
+    each = _interim(monkeypatch, polls=2)
     v = LarynxVectorEnv("Larynx/PitchTarget-v0", 3, threads=1)
     v.reset(seed=0)
-    for _ in range(2):
+    for _ in range(3):
         v.step(v.action_space.sample())
     v.close()
+    assert len(each) == 2
     assert set(ahead) == {"window_features", "_fill", "fill_rows"} == set(seen)
     for name, sig in ahead.items():
         assert seen[name] == {sig}, (name, sig, seen[name])
