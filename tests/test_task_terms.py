@@ -15,6 +15,7 @@ import pytest
 
 from larynx_env.envs import rewards as R
 from larynx_env.envs.tasks import TASKS, make_task
+from test_rewards_batch import _batch
 
 B = 600
 
@@ -111,34 +112,21 @@ def _specials(rng, x, values, p=0.08):
 
 
 def _inputs(task, rng):
-    """Features, targets, activations and lung pressures of ``B`` envs, special values mixed in."""
+    """Features, targets, activations and lung pressures of ``B`` envs (those of
+    ``test_rewards_batch``), special values mixed in."""
+    f, t, a, ps = _batch(task, rng, B)
     bad = [np.nan, np.inf, -np.inf, 0.0, -0.0]
-    f = {"f0": _specials(rng, rng.uniform(60, 400, B), bad + [0.0, 0.0]),
-         "spl": _specials(rng, rng.uniform(50, 110, B), bad + [-3.0, 0.0]),
-         "voicing": _specials(rng, rng.uniform(0, 1, B), [np.nan, 0.5, 0.0, 1.0]),
-         "ag_min": _specials(rng, rng.uniform(0, 12, B), [np.nan, 5.0, -0.0, np.inf]),
-         "strain": _specials(rng, rng.uniform(-40, 30, B), bad),
-         "vp_distance": _specials(rng, rng.uniform(-10, 150, B), bad),
-         "contact_pressure": _specials(rng, rng.uniform(-1, 15, B), bad + [10.0]),
-         "dc_flow": _specials(rng, rng.uniform(-50, 400, B), bad + [200.0, 50.0])}
-    t = {"target_f0": rng.uniform(90, 250, B), "target_f0_next": rng.uniform(90, 250, B),
-         "target_spl": rng.uniform(70, 95, B), "target_voiced": (rng.random(B) < 0.5).astype(float),
-         "time_to_switch": rng.uniform(0, 0.3, B), "target_strain": rng.uniform(-40, 30, B),
-         "target_vp_distance": rng.uniform(-10, 150, B), "lesion_side": np.where(rng.random(B) < 0.5, -1., 1.)}
-    near = rng.random(B) < 0.3                 # some envs on target, so that success varies
-    f["f0"][near] = t["target_f0"][near] * (1 + 0.01 * rng.standard_normal(int(near.sum())))
-    f["spl"][near] = t["target_spl"][near] + rng.uniform(-1, 1, int(near.sum()))
-    f["strain"][near] = t["target_strain"][near] + rng.uniform(-0.5, 0.5, int(near.sum()))
-    f["vp_distance"][near] = t["target_vp_distance"][near] + rng.uniform(-2, 2, int(near.sum()))
-    f["dc_flow"][near] = rng.uniform(-5, 60, int(near.sum()))
-    width = 10 if getattr(task, "bilateral", False) else 5
-    a = _specials(rng, rng.uniform(0, 1, (B, width)), [0.0, -0.0, 1.0, 0.5])
+    for k, extra in (("f0", [0.0, 0.0]), ("spl", [-3.0, 0.0]), ("strain", []), ("vp_distance", []),
+                     ("contact_pressure", [10.0]), ("dc_flow", [200.0, 50.0])):
+        f[k] = _specials(rng, f[k], bad + extra)
+    f["voicing"] = _specials(rng, f["voicing"], [np.nan, 0.5, 0.0, 1.0])
+    f["ag_min"] = _specials(rng, f["ag_min"], [np.nan, 5.0, -0.0, np.inf])
+    a = _specials(rng, a, [0.0, -0.0, 1.0, 0.5])
     tie = rng.random(B) < 0.1                  # CT = TA, on both sides
     a[tie, 4] = a[tie, 3]
-    if width == 10:
+    if a.shape[1] == 10:
         a[tie, 9] = a[tie, 8]
-    ps = _specials(rng, rng.uniform(0, 2500, B), [0.0, 1000.0, 2500.0])
-    return f, t, a, ps
+    return f, t, a, _specials(rng, ps, [0.0, 1000.0, 2500.0])
 
 
 def _same(got, want, what):
