@@ -8,8 +8,6 @@ from numba import njit
 
 from ..rewards import GAUSSIAN, as_float_vector, semitone, tolerance_of
 
-_FLOAT64 = np.dtype(np.float64)
-
 
 @njit(inline="always", error_model="numpy")
 def pitch_pair(f0, target, tol_st, margin_st, coarse_margin_st):
@@ -42,21 +40,18 @@ def env_vectors(names: tuple, *xs) -> list:
     """``xs`` (one value per env each) as C-contiguous float64[n] arrays of one length ``n``,
     what the compiled terms take; ``ValueError`` naming the entry (``names``) whose length
     differs from the first's."""
-    out = [x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 1 and x.flags.c_contiguous
-           else as_float_vector(x) for x in xs]
+    out = [as_float_vector(x) for x in xs]
     n = out[0].shape
     if any([x.shape != n for x in out]):
-        bad = next(k for k, x in zip(names, out) if x.shape != n)
-        raise ValueError(f"{bad}: expected {n[0]} values (one per env, as {names[0]}), got "
-                         f"{out[names.index(bad)].shape[0]}")
+        name, x = next((k, x) for k, x in zip(names, out) if x.shape != n)
+        raise ValueError(f"{name}: expected {n[0]} values (one per env, as {names[0]}), got {x.shape[0]}")
     return out
 
 
 def env_actions(action, n: int, width: int) -> np.ndarray:
     """``action`` as C-contiguous float64[n, >= width] (one row of activations per env);
     ``ValueError`` naming ``action`` otherwise."""
-    a = action if type(action) is np.ndarray and action.dtype == np.float64 and action.flags.c_contiguous \
-        else np.ascontiguousarray(action, dtype=np.float64)
+    a = np.ascontiguousarray(action, dtype=np.float64)         # ``action`` itself if it is one
     if a.ndim != 2 or a.shape[0] != n or a.shape[1] < width:
         raise ValueError(f"action: expected float64[{n}, >= {width}] (a row of activations per env), got shape "
                          f"{a.shape}")
