@@ -20,6 +20,12 @@ def pitch_pair(f0, target, tol_st, margin_st, coarse_margin_st):
 
 
 @njit(inline="always", error_model="numpy")
+def pitch_met(f0, target, success_st):
+    """Whether one env's f0 is within ``success_st`` semitones of its target (an inlined block)."""
+    return abs(semitone(f0, target)) < success_st
+
+
+@njit(inline="always", error_model="numpy")
 def loudness_pair(spl, target, tol_db, margin_db, coarse_margin_db):
     """'loudness' and 'loudness_coarse' of one env: gaussian tolerances of the SPL error in
     dB (a silent env, SPL <= 0 dB, counts as an error of 100 dB; an inlined block)."""

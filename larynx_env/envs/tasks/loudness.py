@@ -7,10 +7,9 @@ import numpy as np
 from numba import njit
 
 from ..features import Feature
-from ..rewards import semitone
 from .base import RewardTerm, Task
 from .common import (check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, loudness_pair,
-                     pitch_pair)
+                     pitch_met, pitch_pair)
 
 SPL_TARGET = Feature("target_spl", "dB", 0.0, 150.0, "target far-field SPL")
 F0_TARGET = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
@@ -64,7 +63,7 @@ def _pitch_loudness_terms(f0, target_f0, spl, target_spl, action, tol_st, margin
 def goal_met(f0, target_f0, spl, target_spl, success_st, success_db):
     """Whether one env's f0 is within ``success_st`` semitones and its SPL within
     ``success_db`` of their targets (an inlined block)."""
-    return abs(semitone(f0, target_f0)) < success_st and loud_enough(spl, target_spl, success_db)
+    return pitch_met(f0, target_f0, success_st) and loud_enough(spl, target_spl, success_db)
 
 
 @njit(cache=True, error_model="numpy")

@@ -8,9 +8,9 @@ import numpy as np
 from numba import njit
 
 from ..features import Feature
-from ..rewards import semitone
 from .base import RewardTerm, Task
-from .common import check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, pitch_pair
+from .common import (check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, pitch_met,
+                     pitch_pair)
 
 _F0 = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
 
@@ -29,7 +29,7 @@ def _terms(f0, target, action, tol_st, margin_st, coarse_margin_st, out):
 def _success(f0, target, success_st, out):
     """Whether each env's f0 is within ``success_st`` semitones of its target."""
     for i in range(f0.shape[0]):
-        out[i] = abs(semitone(f0[i], target[i])) < success_st
+        out[i] = pitch_met(f0[i], target[i], success_st)
 
 
 class PitchTargetTask(Task):
@@ -96,7 +96,6 @@ class PitchTargetTask(Task):
         out = np.empty(f0.shape[0], dtype=np.bool_)
         _success(f0, target, self.config.success_st, out)
         return out
-
 
 
 CONTOURS = ("glide_up", "glide_down", "rise_fall", "fall_rise")
