@@ -410,13 +410,18 @@ def analysis_args(n: int, x02_rest: float, distance: float = 0.3, fs: float = FS
     return float(x02_rest), float(distance), float(fs), w, nfft, lag_lo, lag_hi, nfft_ac
 
 
+def _window_view(n_out: int, n: int) -> np.ndarray:
+    """A writable strided ``n_out`` x ``n`` view (zeros), of the type an env's window has (a
+    slice of its buffer): one compiled specialisation of :func:`window_features` serves both."""
+    return np.zeros((n_out, n + 1))[:, :-1]
+
+
 def window_call(n_out: int = L.N_OUT) -> tuple:
     """``(window_features, args)``: arguments of the types an env's window analysis passes
     (a strided window of its buffer, the analysis constants, a row of the episode core), to
     compile it ahead (e.g. in :mod:`larynx_env.vector.precompile`)."""
     n = 441
-    buf = np.zeros((n_out, n + 1))
-    return window_features, (buf[:, :-1], *analysis_args(n, 0.0), np.zeros(len(PHONATION_NAMES)))
+    return window_features, (_window_view(n_out, n), *analysis_args(n, 0.0), np.zeros(len(PHONATION_NAMES)))
 
 
 def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float = 0.3, fs: float = FS,
@@ -432,11 +437,9 @@ def phonation_feature_array(sigs: np.ndarray, x02_rest: float, distance: float =
     if out is None:
         out = np.empty((sigs.shape[0], len(PHONATION_NAMES)))
     if sigs.shape[0] == 1:
-        # the window as a writable strided view, the type an env's window has (a slice of its
-        # buffer): one compiled specialisation of window_features serves both
-        buf = np.empty((sigs.shape[1], sigs.shape[2] + 1))
-        buf[:, :-1] = sigs[0]
-        window_features(buf[:, :-1], *args, out[0])
+        win = _window_view(sigs.shape[1], sigs.shape[2])
+        win[:] = sigs[0]
+        window_features(win, *args, out[0])
     else:
         _features_parallel(sigs, *args, out, feature_group(sigs.shape[0], numba.get_num_threads()))
     return out
