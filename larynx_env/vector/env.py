@@ -200,7 +200,8 @@ class LarynxVectorEnv(VectorEnv):
         # on a cold numba cache, the window analysis and the noise draws, which the first reset
         # and step compile after the physics, compile meanwhile in a background process; the
         # envs then load them from the cache (vector.precompile)
-        self._ahead_job = precompile.start(_ahead_calls()) if _phonation_task(kwargs.get("task")) else None
+        if _phonation_task(kwargs.get("task")):
+            precompile.start(_ahead_calls())
         self.envs = [LarynxEnv(render_mode=render_mode, max_episode_steps=max_episode_steps, **kwargs)
                      for _ in range(self.num_envs)]
         if self.envs[0].task.wants_episode_output():
