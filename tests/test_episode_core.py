@@ -5,7 +5,8 @@
   of -0.0 and +0.0 gives the bound, as NumPy's ufuncs do).
 * :func:`larynx_env.envs.tasks.base.error_values`: each kind of signed error, clipped,
   with NaN and inf, for contiguous and strided (column) inputs.
-* A reset does not compute reward terms: its reward and terms are 0.
+* A reset reports no reward terms: its reward and terms are 0.
+* A task written with Python terms and success scores through them (:meth:`Task.evaluate`).
 """
 from __future__ import annotations
 
@@ -17,8 +18,10 @@ import pytest
 
 from conftest import make_quiet
 from larynx_env.envs import features as F
+from larynx_env.envs import LarynxEnv
 from larynx_env.envs.episode import Episodes
-from larynx_env.envs.tasks import make_task
+from larynx_env.envs.features import Feature
+from larynx_env.envs.tasks import RewardTerm, Task, make_task
 from larynx_env.envs.tasks.base import ERROR_FEATURES, ErrorFeature, error_values
 from larynx_env.envs.rewards import semitones
 
@@ -120,15 +123,48 @@ def test_append_errors_is_error_values(name, knee):
         assert got[:, j].tobytes() == want[k].tobytes(), k
 
 
-def test_reset_computes_no_reward_terms(monkeypatch):
+def test_reset_reports_no_reward_terms(monkeypatch):
     env = make_quiet("Larynx/Hyperfunction-v1").unwrapped
     calls = []
-    orig = type(env.task).terms
-    monkeypatch.setattr(type(env.task), "terms", lambda self, *a: calls.append(1) or orig(self, *a))
+    orig = type(env.task).evaluate
+    monkeypatch.setattr(type(env.task), "evaluate", lambda self, *a: calls.append(1) or orig(self, *a))
     _, info = env.reset(seed=0)
-    assert calls == [] and set(info["reward_terms"].values()) == {0.0}
+    assert calls == [1] and set(info["reward_terms"].values()) == {0.0}    # scored once (success), reported 0
     _, r, *_, info = env.step(env.action_space.sample())
-    assert calls == [1] and r == sum(env.task.weights[k] * v for k, v in info["reward_terms"].items())
+    assert calls == [1, 1] and r == sum(env.task.weights[k] * v for k, v in info["reward_terms"].items())
+
+
+class _AboveTask(Task):
+    """A task written with the mapping API only (terms and success in Python)."""
+
+    name = "Above"
+    target_features = (Feature("target_f0", "Hz", 0.0, 1000.0, "target f0"),)
+
+    @classmethod
+    def reward_terms(cls):
+        return (RewardTerm("above", 2.0, "f0 above its target"), RewardTerm("effort", -0.5, "activation"))
+
+    def draw_targets(self, rng, context):
+        return {"target_f0": 120.0}
+
+    def terms(self, readout, targets, action, lung_pressure):
+        return {"above": (readout["f0"] > targets["target_f0"]).astype(float), "effort": action[:, 3].copy()}
+
+    def success(self, readout, targets):
+        return readout["f0"] > 2.0 * targets["target_f0"]
+
+
+def test_a_task_of_python_terms_scores_through_them():
+    """Task.evaluate (what the envs call) of a task with Python terms: its terms, their
+    weighted sum and its success, in the step's reward and info."""
+    env = LarynxEnv(task=_AboveTask(), max_episode_steps=5, noise=False)
+    env.reset(seed=0)
+    for a in (np.full(5, 0.2), np.array([0.5, 0.5, 0.0, 0.6, 0.1])):
+        _, r, _, _, info = env.step(a.astype(np.float32))
+        above = float(info["f0"] > 120.0)
+        assert info["reward_terms"] == {"above": above, "effort": info["a_CT"]}
+        assert r == 2.0 * above + -0.5 * info["a_CT"]
+        assert info["success"] == (info["f0"] > 240.0)
 
 
 def test_readout_follows_its_array_in_pickles_and_copies():

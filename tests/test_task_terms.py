@@ -2,7 +2,8 @@
 
 The formulas are written here in NumPy over arrays of envs (what the tasks computed before
 their terms were compiled loops): each task's ``terms`` and ``success`` must give the same
-values, element by element, with unvoiced and silent envs, NaN and ±inf features, ±0.0
+values, element by element (and ``evaluate``, the envs' call, the same rows with the
+reward), with unvoiced and silent envs, NaN and ±inf features, ±0.0
 and tied activations. The blocks ``rewards.minimum`` and ``rewards.clip01`` must be
 ``np.minimum`` and ``np.clip`` of a float, signs of zeros included.
 """
@@ -162,6 +163,43 @@ def test_terms_and_success_are_the_tasks_formulas(name, options):
         pen = task.penalties(f, a, ps, t)
         for k, v in _hyper_penalties(task, f, t, a, ps).items():
             _same(pen[k], v, f"penalties {k}")
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_evaluate_reads_the_cores_tables_as_the_mappings(name):
+    """``Task.evaluate`` (what the envs call) reads its inputs from a values table and a
+    targets table through column codes, in any column order, with other columns beside
+    them; its rows are the mapping API's terms, their weighted sum in term order (the
+    Python sum of :meth:`Task.reward`, with weights of the options) and the success."""
+    rng = np.random.default_rng(7 + len(name))
+    weights = {t.name: float(w) for t, w in zip(make_task(name).reward_terms(), rng.uniform(-2.0, 2.0, 12))}
+    task = make_task(name, weights=weights)
+    if name == "Hyperfunction":
+        task._curve = (np.linspace(300.0, 2500.0, 13), np.linspace(60.0, 98.0, 13))
+    f, t, a, ps = _inputs(task, rng)
+    fnames = ["junk"] + list(f)[::-1]                     # reversed, after a column no task reads
+    values = np.column_stack([rng.normal(size=B)] + [f[k] for k in fnames[1:]])
+    tnames = list(t)[::-1] + ["err"]
+    targets = np.column_stack([t[k] for k in tnames[:-1]] + [rng.normal(size=B)])
+    got = task.evaluate(values, {k: j for j, k in enumerate(fnames)}, targets,
+                        {k: j for j, k in enumerate(tnames)}, a, ps)
+    terms = task.terms(f, t, a, ps)
+    k = len(terms)
+    assert got.shape == (k + 2, B)
+    for j, term in enumerate(terms):
+        _same(got[j], terms[term], f"{name} {term}")
+    want = np.array([sum(task.weights[term] * float(v[i]) for term, v in terms.items()) for i in range(B)])
+    _same(got[k], want, f"{name} reward")
+    _same(task.reward(terms), want, f"{name} Task.reward")
+    assert np.array_equal(got[k + 1] != 0.0, task.success(f, t))
+    assert set(np.unique(got[k + 1])) == {0.0, 1.0}
+    task.weights[next(iter(terms))] = 0.0                  # a changed weight is read at the next call
+    again = task.evaluate(values, {k: j for j, k in enumerate(fnames)}, targets,
+                          {k: j for j, k in enumerate(tnames)}, a, ps)
+    _same(again[k], task.reward(terms), f"{name} reward, a weight changed")
+    assert not np.array_equal(again[k], want, equal_nan=True)
+    with pytest.raises(KeyError, match=list(task.inputs)[0]):
+        task.evaluate(values[:, :1], {"junk": 0}, targets, {k: j for j, k in enumerate(tnames)}, a, ps)
 
 
 def test_blocks_are_numpys_ufuncs_of_a_float():

@@ -80,7 +80,8 @@ class Episodes:
         names = self.value_names + self.target_names + self.error_names
         # (name, column) of the targets and error entries in score's targets
         self._info_target_names = self.target_names + self.error_names
-        self._target_columns = tuple(enumerate(self._info_target_names))
+        #: name -> column of score's targets (the targets, then the error entries)
+        self.target_index = {k: j for j, k in enumerate(self._info_target_names)}
         obs_names = tuple(f.name for f in self.features)
         cols = [names.index(k) for k in obs_names]
         # the observation's columns of [values, targets, errors]
@@ -159,28 +160,24 @@ class Episodes:
 
     def score(self, task, targets: np.ndarray, action: np.ndarray, lung_pressure: np.ndarray,
               rewarded: bool = True):
-        """The task's view of the last step of every env.
+        """The task's view of the last step of every env (:meth:`larynx_env.envs.tasks.Task.evaluate`).
 
         ``targets`` is float64[n, len(target_names)] (the current targets), ``action`` and
         ``lung_pressure`` what the task's terms read (:meth:`larynx_env.envs.tasks.Task.terms`).
         Returns ``(targets, terms, reward, success)``: the targets with the signed error
-        entries appended (float64[n, targets + errors]), the reward terms (name ->
-        float64[n]), the reward (float64[n]) and the success flags (bool[n]). With
-        ``rewarded`` False (a reset, a blow-up) the terms are not computed: ``terms`` is
-        None and the reward 0.
+        entries appended (float64[n, targets + errors]; columns :attr:`target_index`), the
+        reward terms (name -> float64[n]), the reward (float64[n]) and the success flags
+        (bool[n]). With ``rewarded`` False (a reset, a blow-up) ``terms`` is None and the
+        reward 0.
         """
-        n = self.n
-        readout = self._readout
         if self.error_names:
             targets = task.append_errors(self.values, self.value_index, targets, self.target_names)
-        by_name = {k: targets[:, j] for j, k in self._target_columns}
+        scores = task.evaluate(self.values, self.value_index, targets, self.target_index, action, lung_pressure)
+        k = scores.shape[0] - 2
+        success = scores[k + 1] != 0.0
         if rewarded:
-            terms = task.terms(readout, by_name, action, lung_pressure)
-            reward = _batch(task.reward(terms), np.float64, n)
-        else:
-            terms, reward = None, np.zeros(n)
-        success = _batch(task.success(readout, by_name), np.bool_, n)
-        return targets, terms, reward, success
+            return targets, task.named_terms(scores[:k]), scores[k], success
+        return targets, None, np.zeros(self.n), success
 
     def observation(self, targets: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The observations (float32[n, entries], into ``out`` if given): the features,
@@ -224,10 +221,3 @@ def _observe(values, targets, cols, low, high, out):
             v = values[i, c] if c < nv else targets[i, c - nv]
             out[i, j] = bounded(v if math.isfinite(v) else 0.0, low[j], high[j])
 
-
-def _batch(x, dtype, n: int) -> np.ndarray:
-    """``x`` as an array of ``dtype`` over ``n`` envs: ``x`` itself when it is one, else ``x``
-    broadcast (a scalar: the same value for every env)."""
-    if type(x) is np.ndarray and x.dtype == dtype and x.shape == (n,):
-        return x
-    return np.broadcast_to(np.asarray(x, dtype=dtype), (n,))

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from numba import njit
 
-from ..features import Feature
+from ..features import Feature, Readout
 from ..rewards import as_float_vector, bounded, semitone
-from .common import check_activation, check_number
+from .common import check_activation, check_number, env_actions, env_vectors
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,10 @@ class Task:
 
     A task owns its targets (drawn from the env's ``np_random`` at reset), the reward
     terms and weights, the lung-pressure policy and the episode end. Subclasses set the
-    class attributes and implement :meth:`draw_targets` and :meth:`terms`.
+    class attributes and implement :meth:`draw_targets` and :meth:`terms` (and
+    :meth:`success`) in Python; the envs call :meth:`evaluate`, which scores a step from
+    them. The registered tasks are :class:`CompiledTask`\ s: one compiled loop gives their
+    terms, reward and success.
 
     Class attributes
     ----------------
@@ -385,6 +388,36 @@ class Task:
         """Whether each env's step meets the task's goal (bool over envs; arguments as :meth:`terms`)."""
         return np.zeros(np.shape(next(iter(readout.values()), ())), dtype=np.bool_)
 
+    def evaluate(self, values: np.ndarray, value_index: dict, targets: np.ndarray, target_index: dict, action,
+                 lung_pressure) -> np.ndarray:
+        """The scores of a step of ``n`` envs, what the envs call: float64[terms + 2, n], the
+        reward terms (rows in the order of :meth:`reward_terms`), the reward and the success
+        (1.0 or 0.0).
+
+        Parameters
+        ----------
+        values : ndarray
+            float64[n, m], the features of each env; ``value_index`` maps a feature name to
+            its column.
+        targets : ndarray
+            float64[n, t], the targets and signed error entries of each env; ``target_index``
+            maps a name to its column.
+        action, lung_pressure
+            As :meth:`terms` takes them.
+
+        A task written with :meth:`terms` and :meth:`success` gets its scores from them, as
+        here; a :class:`CompiledTask` computes all three in one compiled loop.
+        """
+        readout, by_name = Readout(values, value_index), Readout(targets, target_index)
+        terms = self.terms(readout, by_name, action, lung_pressure)
+        k = len(self._term_names)
+        out = np.empty((k + 2, values.shape[0]))
+        for j, name in enumerate(self._term_names):
+            out[j] = terms[name]
+        out[k] = self.reward(terms)
+        out[k + 1] = self.success(readout, by_name)
+        return out
+
     def set_targets(self, targets: dict) -> None:
         """Fix the episode's targets (after :meth:`reset`), e.g. ``{"target_f0": 150.0}``.
 
@@ -417,3 +450,88 @@ class Task:
     def reset(self, rng: np.random.Generator, context: "TaskContext") -> None:
         """Start an episode: draw its targets from ``rng`` (the env's ``np_random``)."""
         self.targets = self.draw_targets(rng, context)
+
+
+class CompiledTask(Task):
+    """A task whose reward terms, reward and success are one compiled loop over envs.
+
+    A subclass names what the loop reads of each env (:attr:`inputs`: features and
+    targets) and implements :meth:`fill`, which calls the loop. The loop reads input ``k``
+    of env ``i`` with :func:`~larynx_env.envs.tasks.common.input_of` and ends each env with
+    :func:`~larynx_env.envs.tasks.common.reward_and_success`. :meth:`evaluate` (what the
+    envs call: the features and targets as the episode core holds them, read through
+    column codes), :meth:`terms` and :meth:`success` (mappings of name -> one value per
+    env) all run the same loop.
+    """
+
+    #: the features and targets the loop reads of each env, in the loop's order
+    inputs: tuple = ()
+    #: activations per env that the loop reads (5; 10 for a bilateral task)
+    action_width = 5
+
+    def __init__(self, **options):
+        super().__init__(**options)
+        self._target_inputs = frozenset(f.name for f in self.target_features) & frozenset(self.inputs)
+        self._table_columns = np.arange(len(self.inputs), dtype=np.int64)
+        self._columns_key = None         # (value_index, target_index, codes) of the last evaluate
+        self._weights_key = None         # (the weights' values, float64 weights in term order)
+
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out) -> None:
+        """Run the task's loop: ``out`` (float64[terms + 2, n]) gets the scores of
+        :meth:`evaluate` from the inputs ``values``/``targets`` read through the codes
+        ``cols`` (:meth:`columns`), ``action`` (float64[n, >= action_width]), the term
+        ``weights`` (float64[terms]) and ``lung_pressure`` (as :meth:`terms` takes it)."""
+        raise NotImplementedError(f"{type(self).__name__}.fill")
+
+    def columns(self, value_index: dict, target_index: dict) -> np.ndarray:
+        """int64 codes of :attr:`inputs` for the loop: a feature's column of ``values`` (>= 0)
+        or ``-1 -`` a target's column of ``targets`` (cached for the last pair of indexes)."""
+        key = self._columns_key
+        if key is None or key[0] is not value_index or key[1] is not target_index:
+            missing = [k for k in self.inputs if k not in value_index and k not in target_index]
+            if missing:
+                raise KeyError(f"{self.name} reads {missing}, which are neither features ({sorted(value_index)}) "
+                               f"nor targets ({sorted(target_index)})")
+            codes = [-1 - target_index[k] if k in self._target_inputs else value_index[k] for k in self.inputs]
+            key = self._columns_key = (value_index, target_index, np.array(codes, dtype=np.int64))
+        return key[2]
+
+    def evaluate(self, values, value_index, targets, target_index, action, lung_pressure):
+        return self._scores(np.ascontiguousarray(values, dtype=np.float64),
+                            np.ascontiguousarray(targets, dtype=np.float64), self.columns(value_index, target_index),
+                            action, lung_pressure)
+
+    def terms(self, readout, targets, action, lung_pressure):
+        values = self._table(readout, targets)
+        return self.named_terms(self._scores(values, np.empty((values.shape[0], 0)), self._table_columns, action,
+                                             lung_pressure)[:-2])
+
+    def success(self, readout, targets):
+        values = self._table(readout, targets)
+        n = values.shape[0]
+        out = self._scores(values, np.empty((n, 0)), self._table_columns, np.zeros((n, self.action_width)), np.zeros(n))
+        return out[-1] != 0.0
+
+    def _scores(self, values, targets, cols, action, lung_pressure) -> np.ndarray:
+        n = values.shape[0]
+        out = np.empty((len(self._term_names) + 2, n))
+        self.fill(values, targets, cols, env_actions(action, n, self.action_width), self._weights(), lung_pressure,
+                  out)
+        return out
+
+    def _weights(self) -> np.ndarray:
+        """:attr:`weights` as float64 in term order (rebuilt when they change)."""
+        key = self._weights_key
+        now = tuple(self.weights.values())
+        if key is None or key[0] != now:
+            key = self._weights_key = (now, np.array([self.weights[k] for k in self._term_names], dtype=np.float64))
+        return key[1]
+
+    def _table(self, readout, targets) -> np.ndarray:
+        """The :attr:`inputs` of mappings (name -> one value per env) as the columns of a
+        C-contiguous float64[n, inputs]; ``ValueError`` naming an input of another length."""
+        xs = env_vectors(self.inputs, *[targets[k] if k in self._target_inputs else readout[k] for k in self.inputs])
+        values = np.empty((xs[0].shape[0], len(xs)))
+        for j, x in enumerate(xs):
+            values[:, j] = x
+        return values

@@ -42,6 +42,43 @@ def effort_of(action, i, j):
     return ((((a0 * a0 + a1 * a1) + a2 * a2) + a3 * a3) + a4 * a4) / 5.0
 
 
+@njit(inline="always", error_model="numpy")
+def input_of(values, targets, cols, i, k):
+    """Input ``k`` of env ``i`` of a task's compiled loop: column ``cols[k]`` of ``values``
+    (the env's features) if it is >= 0, else column ``-1 - cols[k]`` of ``targets`` (an
+    inlined block; :meth:`larynx_env.envs.tasks.base.CompiledTask.columns`)."""
+    c = cols[k]
+    return values[i, c] if c >= 0 else targets[i, -1 - c]
+
+
+@njit(inline="always", error_model="numpy")
+def reward_and_success(out, i, weights, met):
+    """The last two rows of env ``i``'s scores: the reward, the weighted sum of the terms in
+    rows ``0 .. len(weights) - 1`` summed in their order, and 1.0 if ``met`` (success) else
+    0.0 (an inlined block closing each task's loop)."""
+    k = weights.shape[0]
+    r = 0.0
+    for j in range(k):
+        r = r + weights[j] * out[j, i]
+    out[k, i] = r
+    out[k + 1, i] = 1.0 if met else 0.0
+
+
+def column_of(values: np.ndarray, targets: np.ndarray, cols: np.ndarray, k: int) -> np.ndarray:
+    """Input ``k`` of every env as :func:`input_of` reads it (float64[n], a view)."""
+    c = int(cols[k])
+    return values[:, c] if c >= 0 else targets[:, -1 - c]
+
+
+def env_vector(name: str, x, n: int) -> np.ndarray:
+    """``x`` (one value per env) as a C-contiguous float64[n]; ``ValueError`` naming ``name``
+    if it has another length."""
+    v = as_float_vector(x)
+    if v.shape[0] != n:
+        raise ValueError(f"{name}: expected {n} values (one per env), got {v.shape[0]}")
+    return v
+
+
 def env_vectors(names: tuple, *xs) -> list:
     """``xs`` (one value per env each) as C-contiguous float64[n] arrays of one length ``n``,
     what the compiled terms take; ``ValueError`` naming the entry (``names``) whose length

@@ -9,10 +9,11 @@ from numba import njit
 
 from ...measures import spl_far
 from ...simulate import simulate
-from ..rewards import clip01, minimum
+from ..rewards import as_float_vector, clip01, minimum
 from .base import RewardTerm
-from .common import check_activation, check_number, effort_of, env_actions, env_vectors
-from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block
+from .common import (check_activation, check_number, column_of, effort_of, env_actions, env_vector, env_vectors,
+                     input_of, reward_and_success)
+from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block, goal_met, goal_of
 
 _PENALTY_INPUTS = ("lung_pressure", "pressure_needed", "contact_pressure", "dc_flow")
 
@@ -31,15 +32,18 @@ def penalty_block(out, r, i, action, lung_pressure, pressure_needed, contact_pre
 
 
 @njit(cache=True, error_model="numpy")
-def _terms(f0, target_f0, spl, target_spl, action, lung_pressure, pressure_needed, contact_pressure, dc_flow,
-           tol_st, margin_st, coarse_margin_st, tol_db, margin_db, coarse_margin_db, pressure_ref, contact_ref,
-           dc_ref, out):
-    """Hyperfunction's terms of each env: the goal rows (:func:`goal_block`), then the penalties."""
-    for i in range(f0.shape[0]):
-        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
-                   tol_db, margin_db, coarse_margin_db)
-        penalty_block(out, 4, i, action, lung_pressure[i], pressure_needed[i], contact_pressure[i], dc_flow[i],
-                      pressure_ref, contact_ref, dc_ref)
+def _scores(values, targets, cols, action, lung_pressure, pressure_needed, tol_st, margin_st, coarse_margin_st,
+            tol_db, margin_db, coarse_margin_db, success_st, success_db, pressure_ref, contact_ref, dc_ref, weights,
+            out):
+    """Hyperfunction's scores of each env: the goal rows (:func:`goal_block`), the
+    penalties, reward, success (inputs :data:`GOAL_INPUTS`, contact_pressure, dc_flow)."""
+    for i in range(values.shape[0]):
+        f0, target_f0, spl, target_spl = goal_of(values, targets, cols, i)
+        goal_block(out, i, f0, target_f0, spl, target_spl, tol_st, margin_st, coarse_margin_st, tol_db, margin_db,
+                   coarse_margin_db)
+        penalty_block(out, 4, i, action, lung_pressure[i], pressure_needed[i], input_of(values, targets, cols, i, 4),
+                      input_of(values, targets, cols, i, 5), pressure_ref, contact_ref, dc_ref)
+        reward_and_success(out, i, weights, goal_met(f0, target_f0, spl, target_spl, success_st, success_db))
 
 
 @njit(cache=True, error_model="numpy")
@@ -107,6 +111,7 @@ class HyperfunctionTask(PitchLoudnessTask):
     """
 
     name = "Hyperfunction"
+    inputs = GOAL_INPUTS + ("contact_pressure", "dc_flow")
 
     @dataclass
     class Config(PitchLoudnessTask.Config):
@@ -177,13 +182,9 @@ class HyperfunctionTask(PitchLoudnessTask):
                    c.dc_ref, out)
         return dict(zip(self.PENALTIES, out))
 
-    def terms(self, readout, targets, action, lung_pressure):
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
         c = self.config
-        f0, target_f0, spl, target_spl, ps, needed, contact, dc = env_vectors(
-            GOAL_INPUTS + _PENALTY_INPUTS, readout["f0"], targets["target_f0"], readout["spl"], targets["target_spl"],
-            *self._penalty_vectors(readout, lung_pressure, targets))
-        n = f0.shape[0]
-        out = np.empty((len(self._term_names), n))
-        _terms(f0, target_f0, spl, target_spl, env_actions(action, n, 5), ps, needed, contact, dc,
-               *self.goal_options(), c.pressure_ref, c.contact_ref, c.dc_ref, out)
-        return self.named_terms(out)
+        ps = env_vector("lung_pressure", lung_pressure, values.shape[0])
+        needed = as_float_vector(self.pressure_needed(column_of(values, targets, cols, 3)))    # of target_spl
+        _scores(values, targets, cols, action, ps, needed, *self.goal_options(), c.success_st, c.success_db,
+                c.pressure_ref, c.contact_ref, c.dc_ref, weights, out)

@@ -3,28 +3,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
 from ..features import Feature
-from .base import RewardTerm, Task
-from .common import (check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, loudness_pair,
-                     pitch_met, pitch_pair)
+from .base import CompiledTask, RewardTerm
+from .common import (check_number, check_range, effort_of, input_of, log_uniform, loudness_pair, pitch_met,
+                     pitch_pair, reward_and_success)
 
 SPL_TARGET = Feature("target_spl", "dB", 0.0, 150.0, "target far-field SPL")
 F0_TARGET = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
 
-_SPL = ("spl", "target_spl")
-#: the inputs of the pitch-and-loudness goal, in the order of :func:`goal_block`
+#: the inputs of the pitch-and-loudness goal, the first four of each task's that has it (:func:`goal_of`)
 GOAL_INPUTS = ("f0", "target_f0", "spl", "target_spl")
-
-
-@njit(cache=True, error_model="numpy")
-def _loudness_terms(spl, target, action, tol_db, margin_db, coarse_margin_db, out):
-    """LoudnessTarget's terms of each env: rows loudness, loudness_coarse, effort of ``out``."""
-    for i in range(spl.shape[0]):
-        out[0, i], out[1, i] = loudness_pair(spl[i], target[i], tol_db, margin_db, coarse_margin_db)
-        out[2, i] = effort_of(action, i, 0)
 
 
 @njit(inline="always", error_model="numpy")
@@ -35,9 +25,23 @@ def loud_enough(spl, target, success_db):
 
 
 @njit(cache=True, error_model="numpy")
-def _loudness_success(spl, target, success_db, out):
-    for i in range(spl.shape[0]):
-        out[i] = loud_enough(spl[i], target[i], success_db)
+def _loudness_scores(values, targets, cols, action, tol_db, margin_db, coarse_margin_db, success_db, weights, out):
+    """LoudnessTarget's scores of each env: rows loudness, loudness_coarse, effort, reward,
+    success (inputs spl, target_spl)."""
+    for i in range(values.shape[0]):
+        spl = input_of(values, targets, cols, i, 0)
+        target = input_of(values, targets, cols, i, 1)
+        out[0, i], out[1, i] = loudness_pair(spl, target, tol_db, margin_db, coarse_margin_db)
+        out[2, i] = effort_of(action, i, 0)
+        reward_and_success(out, i, weights, loud_enough(spl, target, success_db))
+
+
+@njit(inline="always", error_model="numpy")
+def goal_of(values, targets, cols, i):
+    """Env ``i``'s inputs of the goal: f0, target_f0, spl, target_spl (inputs 0-3; an
+    inlined block)."""
+    return (input_of(values, targets, cols, i, 0), input_of(values, targets, cols, i, 1),
+            input_of(values, targets, cols, i, 2), input_of(values, targets, cols, i, 3))
 
 
 @njit(inline="always", error_model="numpy")
@@ -49,16 +53,6 @@ def goal_block(out, i, f0, target_f0, spl, target_spl, tol_st, margin_st, coarse
     out[2, i], out[3, i] = loudness_pair(spl, target_spl, tol_db, margin_db, coarse_margin_db)
 
 
-@njit(cache=True, error_model="numpy")
-def _pitch_loudness_terms(f0, target_f0, spl, target_spl, action, tol_st, margin_st, coarse_margin_st, tol_db,
-                          margin_db, coarse_margin_db, out):
-    """PitchLoudness' terms of each env: the goal rows (:func:`goal_block`), then effort."""
-    for i in range(f0.shape[0]):
-        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
-                   tol_db, margin_db, coarse_margin_db)
-        out[4, i] = effort_of(action, i, 0)
-
-
 @njit(inline="always", error_model="numpy")
 def goal_met(f0, target_f0, spl, target_spl, success_st, success_db):
     """Whether one env's f0 is within ``success_st`` semitones and its SPL within
@@ -67,12 +61,19 @@ def goal_met(f0, target_f0, spl, target_spl, success_st, success_db):
 
 
 @njit(cache=True, error_model="numpy")
-def _pitch_loudness_success(f0, target_f0, spl, target_spl, success_st, success_db, out):
-    for i in range(f0.shape[0]):
-        out[i] = goal_met(f0[i], target_f0[i], spl[i], target_spl[i], success_st, success_db)
+def _pitch_loudness_scores(values, targets, cols, action, tol_st, margin_st, coarse_margin_st, tol_db, margin_db,
+                           coarse_margin_db, success_st, success_db, weights, out):
+    """PitchLoudness' scores of each env: the goal rows (:func:`goal_block`), effort, reward,
+    success (inputs :data:`GOAL_INPUTS`)."""
+    for i in range(values.shape[0]):
+        f0, target_f0, spl, target_spl = goal_of(values, targets, cols, i)
+        goal_block(out, i, f0, target_f0, spl, target_spl, tol_st, margin_st, coarse_margin_st, tol_db, margin_db,
+                   coarse_margin_db)
+        out[4, i] = effort_of(action, i, 0)
+        reward_and_success(out, i, weights, goal_met(f0, target_f0, spl, target_spl, success_st, success_db))
 
 
-class LoudnessTargetTask(Task):
+class LoudnessTargetTask(CompiledTask):
     """Reach a target far-field SPL (dB at ``spl_distance``) with the lung pressure as 6th action.
 
     The target is uniform in ``spl_range`` (70–95 dB at 0.3 m). At the initial posture
@@ -107,9 +108,10 @@ class LoudnessTargetTask(Task):
     name = "LoudnessTarget"
     controls_breathing = True
     target_features = (SPL_TARGET,)
+    inputs = ("spl", "target_spl")
 
     @dataclass
-    class Config(Task.Config):
+    class Config(CompiledTask.Config):
         initial_activation: tuple = (0.5, 0.5, 0.0, 0.2, 0.3)
         spl_range: tuple = (70.0, 95.0)   # dB
         tol_db: float = 0.5
@@ -135,22 +137,13 @@ class LoudnessTargetTask(Task):
     def draw_targets(self, rng, context):
         return {"target_spl": float(rng.uniform(*self.config.spl_range))}
 
-    def terms(self, readout, targets, action, lung_pressure):
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
         c = self.config
-        spl, target = env_vectors(_SPL, readout["spl"], targets["target_spl"])
-        out = np.empty((3, spl.shape[0]))
-        _loudness_terms(spl, target, env_actions(action, spl.shape[0], 5), c.tol_db, c.margin_db,
-                        c.coarse_margin_db, out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        spl, target = env_vectors(_SPL, readout["spl"], targets["target_spl"])
-        out = np.empty(spl.shape[0], dtype=np.bool_)
-        _loudness_success(spl, target, self.config.success_db, out)
-        return out
+        _loudness_scores(values, targets, cols, action, c.tol_db, c.margin_db, c.coarse_margin_db, c.success_db,
+                         weights, out)
 
 
-class PitchLoudnessTask(Task):
+class PitchLoudnessTask(CompiledTask):
     """Reach a target f0 and a target far-field SPL together (lung pressure is the 6th action).
 
     Targets: f0 log-uniform in ``f0_range`` (100–220 Hz), SPL uniform in ``spl_range``
@@ -178,9 +171,10 @@ class PitchLoudnessTask(Task):
     name = "PitchLoudness"
     controls_breathing = True
     target_features = (F0_TARGET, SPL_TARGET)
+    inputs = GOAL_INPUTS
 
     @dataclass
-    class Config(Task.Config):
+    class Config(CompiledTask.Config):
         initial_activation: tuple = (0.5, 0.5, 0.0, 0.2, 0.3)
         f0_range: tuple = (100.0, 220.0)
         spl_range: tuple = (75.0, 92.0)
@@ -224,17 +218,7 @@ class PitchLoudnessTask(Task):
         c = self.config
         return c.tol_st, c.margin_st, c.coarse_margin_st, c.tol_db, c.margin_db, c.coarse_margin_db
 
-    def terms(self, readout, targets, action, lung_pressure):
-        f0, target_f0, spl, target_spl = env_vectors(GOAL_INPUTS, readout["f0"], targets["target_f0"], readout["spl"],
-                                                     targets["target_spl"])
-        out = np.empty((5, f0.shape[0]))
-        _pitch_loudness_terms(f0, target_f0, spl, target_spl, env_actions(action, f0.shape[0], 5),
-                              *self.goal_options(), out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        f0, target_f0, spl, target_spl = env_vectors(GOAL_INPUTS, readout["f0"], targets["target_f0"], readout["spl"],
-                                                     targets["target_spl"])
-        out = np.empty(f0.shape[0], dtype=np.bool_)
-        _pitch_loudness_success(f0, target_f0, spl, target_spl, self.config.success_st, self.config.success_db, out)
-        return out
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
+        c = self.config
+        _pitch_loudness_scores(values, targets, cols, action, *self.goal_options(), c.success_st, c.success_db,
+                               weights, out)

@@ -4,44 +4,38 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
 from numba import njit
 
 from ...presets import make_lesion
 from ..features import Feature
 from ..rewards import clip01, minimum
 from .base import RewardTerm
-from .common import check_range, effort_of, env_actions, env_vectors
+from .common import check_range, effort_of, input_of, reward_and_success
 from .hyperfunction import HyperfunctionTask
-from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block, goal_met
+from .loudness import GOAL_INPUTS, PitchLoudnessTask, goal_block, goal_met, goal_of
 
 LESION_SIDE = Feature("lesion_side", "-", -1.0, 1.0, "side of this episode's paralysis: -1 left, +1 right")
 RLN_MUSCLES = ("LCA", "IA", "PCA", "TA")
 
-_INPUTS = GOAL_INPUTS + ("lesion_side", "dc_flow", "contact_pressure")
-
-
 @njit(cache=True, error_model="numpy")
-def _terms(f0, target_f0, spl, target_spl, lesion_side, dc_flow, contact_pressure, action, tol_st, margin_st,
-           coarse_margin_st, tol_db, margin_db, coarse_margin_db, dc_ref, effort_free, contact_ref, out):
-    """ParalysisCompensation's terms of each env: the goal rows (:func:`goal_block`), then
-    closure, the healthy side's effort and co-contraction, collision and the effort of both sides."""
-    for i in range(f0.shape[0]):
-        goal_block(out, i, f0[i], target_f0[i], spl[i], target_spl[i], tol_st, margin_st, coarse_margin_st,
-                   tol_db, margin_db, coarse_margin_db)
-        h = 5 if lesion_side[i] < 0.0 else 0        # the healthy side's first column: right when the left is paralysed
-        out[4, i] = clip01(dc_flow[i] / dc_ref)
+def _scores(values, targets, cols, action, tol_st, margin_st, coarse_margin_st, tol_db, margin_db, coarse_margin_db,
+            success_st, success_db, dc_ref, effort_free, contact_ref, dc_success, weights, out):
+    """ParalysisCompensation's scores of each env: the goal rows (:func:`goal_block`), then
+    closure, the healthy side's effort and co-contraction, collision, the effort of both
+    sides, reward, success (inputs :data:`GOAL_INPUTS`, lesion_side, dc_flow, contact_pressure)."""
+    for i in range(values.shape[0]):
+        f0, target_f0, spl, target_spl = goal_of(values, targets, cols, i)
+        dc_flow = input_of(values, targets, cols, i, 5)
+        goal_block(out, i, f0, target_f0, spl, target_spl, tol_st, margin_st, coarse_margin_st, tol_db, margin_db,
+                   coarse_margin_db)
+        h = 5 if input_of(values, targets, cols, i, 4) < 0.0 else 0    # healthy side: right if the left is lesioned
+        out[4, i] = clip01(dc_flow / dc_ref)
         out[5, i] = clip01((effort_of(action, i, h) - effort_free) / (1.0 - effort_free))
         out[6, i] = minimum(action[i, h + 3], action[i, h + 4])
-        out[7, i] = clip01(contact_pressure[i] / contact_ref)
+        out[7, i] = clip01(input_of(values, targets, cols, i, 6) / contact_ref)
         out[8, i] = 0.5 * (effort_of(action, i, 0) + effort_of(action, i, 5))
-
-
-@njit(cache=True, error_model="numpy")
-def _success(f0, target_f0, spl, target_spl, dc_flow, success_st, success_db, dc_success, out):
-    for i in range(f0.shape[0]):
-        out[i] = goal_met(f0[i], target_f0[i], spl[i], target_spl[i], success_st, success_db) and \
-            dc_flow[i] < dc_success
+        reward_and_success(out, i, weights,
+                           goal_met(f0, target_f0, spl, target_spl, success_st, success_db) and dc_flow < dc_success)
 
 
 class ParalysisCompensationTask(PitchLoudnessTask):
@@ -96,6 +90,8 @@ class ParalysisCompensationTask(PitchLoudnessTask):
     name = "ParalysisCompensation"
     bilateral = True
     target_features = PitchLoudnessTask.target_features + (LESION_SIDE,)
+    inputs = GOAL_INPUTS + ("lesion_side", "dc_flow", "contact_pressure")
+    action_width = 10
 
     @dataclass
     class Config(PitchLoudnessTask.Config):
@@ -148,20 +144,7 @@ class ParalysisCompensationTask(PitchLoudnessTask):
         t["lesion_side"] = -1.0 if side == "left" else 1.0
         return t
 
-    def terms(self, readout, targets, action, lung_pressure):
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
         c = self.config
-        inputs = env_vectors(_INPUTS, readout["f0"], targets["target_f0"], readout["spl"], targets["target_spl"],
-                             targets["lesion_side"], readout["dc_flow"], readout["contact_pressure"])
-        n = inputs[0].shape[0]
-        out = np.empty((len(self._term_names), n))
-        _terms(*inputs, env_actions(action, n, 10), *self.goal_options(), c.dc_ref, c.effort_free, c.contact_ref,
-               out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        c = self.config
-        inputs = env_vectors(GOAL_INPUTS + ("dc_flow",), readout["f0"], targets["target_f0"], readout["spl"],
-                             targets["target_spl"], readout["dc_flow"])
-        out = np.empty(inputs[0].shape[0], dtype=np.bool_)
-        _success(*inputs, c.success_st, c.success_db, c.dc_success, out)
-        return out
+        _scores(values, targets, cols, action, *self.goal_options(), c.success_st, c.success_db, c.dc_ref,
+                c.effort_free, c.contact_ref, c.dc_success, weights, out)

@@ -4,35 +4,29 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
 from ..features import Feature
-from .base import RewardTerm, Task
-from .common import (check_number, check_range, effort_of, env_actions, env_vectors, log_uniform, pitch_met,
-                     pitch_pair)
+from .base import CompiledTask, RewardTerm
+from .common import (check_number, check_range, effort_of, input_of, log_uniform, pitch_met, pitch_pair,
+                     reward_and_success)
 
 _F0 = Feature("target_f0", "Hz", 0.0, 1000.0, "target fundamental frequency")
 
-_INPUTS = ("f0", "target_f0")
-
 
 @njit(cache=True, error_model="numpy")
-def _terms(f0, target, action, tol_st, margin_st, coarse_margin_st, out):
-    """PitchTarget's terms of each env: rows pitch, pitch_coarse, effort of ``out``."""
-    for i in range(f0.shape[0]):
-        out[0, i], out[1, i] = pitch_pair(f0[i], target[i], tol_st, margin_st, coarse_margin_st)
+def _scores(values, targets, cols, action, tol_st, margin_st, coarse_margin_st, success_st, weights, out):
+    """PitchTarget's scores of each env: rows pitch, pitch_coarse, effort, reward, success
+    (inputs f0, target_f0)."""
+    for i in range(values.shape[0]):
+        f0 = input_of(values, targets, cols, i, 0)
+        target = input_of(values, targets, cols, i, 1)
+        out[0, i], out[1, i] = pitch_pair(f0, target, tol_st, margin_st, coarse_margin_st)
         out[2, i] = effort_of(action, i, 0)
+        reward_and_success(out, i, weights, pitch_met(f0, target, success_st))
 
 
-@njit(cache=True, error_model="numpy")
-def _success(f0, target, success_st, out):
-    """Whether each env's f0 is within ``success_st`` semitones of its target."""
-    for i in range(f0.shape[0]):
-        out[i] = pitch_met(f0[i], target[i], success_st)
-
-
-class PitchTargetTask(Task):
+class PitchTargetTask(CompiledTask):
     """Reach and hold a target f0, drawn log-uniformly per episode, at a fixed lung pressure.
 
     Five muscle activations; the lung pressure is held at ``lung_pressure`` (1.4 kPa).
@@ -56,9 +50,10 @@ class PitchTargetTask(Task):
 
     name = "PitchTarget"
     target_features = (_F0,)
+    inputs = ("f0", "target_f0")
 
     @dataclass
-    class Config(Task.Config):
+    class Config(CompiledTask.Config):
         initial_activation: tuple = (0.5, 0.5, 0.0, 0.2, 0.3)
         f0_range: tuple = (90.0, 250.0)   # Hz
         tol_st: float = 0.25
@@ -84,18 +79,9 @@ class PitchTargetTask(Task):
     def draw_targets(self, rng, context):
         return {"target_f0": log_uniform(rng, *self.config.f0_range)}
 
-    def terms(self, readout, targets, action, lung_pressure):
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
         c = self.config
-        f0, target = env_vectors(_INPUTS, readout["f0"], targets["target_f0"])
-        out = np.empty((3, f0.shape[0]))
-        _terms(f0, target, env_actions(action, f0.shape[0], 5), c.tol_st, c.margin_st, c.coarse_margin_st, out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        f0, target = env_vectors(_INPUTS, readout["f0"], targets["target_f0"])
-        out = np.empty(f0.shape[0], dtype=np.bool_)
-        _success(f0, target, self.config.success_st, out)
-        return out
+        _scores(values, targets, cols, action, c.tol_st, c.margin_st, c.coarse_margin_st, c.success_st, weights, out)
 
 
 CONTOURS = ("glide_up", "glide_down", "rise_fall", "fall_rise")

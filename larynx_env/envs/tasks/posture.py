@@ -3,34 +3,28 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
 from ...posture import posture
 from ..features import Feature
 from ..rewards import SIGMOID_CODES, SIGMOIDS, tolerance_of
-from .base import RewardTerm, Task
-from .common import check_number, check_range, effort_of, env_actions, env_vectors
-
-_INPUTS = ("strain", "target_strain", "vp_distance", "target_vp_distance")
-
+from .base import CompiledTask, RewardTerm
+from .common import check_number, check_range, effort_of, input_of, reward_and_success
 
 @njit(cache=True, error_model="numpy")
-def _terms(strain, target_strain, vp, target_vp, action, strain_tol, strain_margin, vp_tol, vp_margin, kind, out):
-    """Posture's terms of each env: rows strain, vp_distance, effort (``kind``: the sigmoid's code)."""
-    for i in range(strain.shape[0]):
-        out[0, i] = tolerance_of(abs(strain[i] - target_strain[i]), 0.0, strain_tol, strain_margin, kind, 0.1)
-        out[1, i] = tolerance_of(abs(vp[i] - target_vp[i]), 0.0, vp_tol, vp_margin, kind, 0.1)
+def _scores(values, targets, cols, action, strain_tol, strain_margin, vp_tol, vp_margin, kind, weights, out):
+    """Posture's scores of each env: rows strain, vp_distance, effort, reward, success
+    (inputs strain, target_strain, vp_distance, target_vp_distance; ``kind``: the sigmoid's code)."""
+    for i in range(values.shape[0]):
+        strain_err = abs(input_of(values, targets, cols, i, 0) - input_of(values, targets, cols, i, 1))
+        vp_err = abs(input_of(values, targets, cols, i, 2) - input_of(values, targets, cols, i, 3))
+        out[0, i] = tolerance_of(strain_err, 0.0, strain_tol, strain_margin, kind, 0.1)
+        out[1, i] = tolerance_of(vp_err, 0.0, vp_tol, vp_margin, kind, 0.1)
         out[2, i] = effort_of(action, i, 0)
+        reward_and_success(out, i, weights, strain_err <= strain_tol and vp_err <= vp_tol)
 
 
-@njit(cache=True, error_model="numpy")
-def _success(strain, target_strain, vp, target_vp, strain_tol, vp_tol, out):
-    for i in range(strain.shape[0]):
-        out[i] = abs(strain[i] - target_strain[i]) <= strain_tol and abs(vp[i] - target_vp[i]) <= vp_tol
-
-
-class PostureTask(Task):
+class PostureTask(CompiledTask):
     """Reach a posture drawn per episode (no phonation: fast, for quick RL tests).
 
     Only the posture model runs (no vocal-fold oscillation, no sound; a step is 440
@@ -84,9 +78,10 @@ class PostureTask(Task):
         Feature("target_strain", "%", -60.0, 40.0, "target VF strain"),
         Feature("target_vp_distance", "%", -20.0, 200.0, "target VP distance relative to rest"),
     )
+    inputs = ("strain", "target_strain", "vp_distance", "target_vp_distance")
 
     @dataclass
-    class Config(Task.Config):
+    class Config(CompiledTask.Config):
         initial_activation: tuple = (0.2, 0.2, 0.1, 0.2, 0.2)
         strain_tol: float = 1.0       # % strain
         vp_tol: float = 5.0           # % VP distance
@@ -142,21 +137,7 @@ class PostureTask(Task):
         p = posture(a, duration=1.0, params=context.params)
         return {"target_strain": 100.0 * p.strain, "target_vp_distance": p.vp_distance_pct}
 
-    def _inputs(self, readout, targets) -> list:
-        return env_vectors(_INPUTS, readout["strain"], targets["target_strain"], readout["vp_distance"],
-                           targets["target_vp_distance"])
-
-    def terms(self, readout, targets, action, lung_pressure):
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
         c = self.config
-        inputs = self._inputs(readout, targets)
-        out = np.empty((3, inputs[0].shape[0]))
-        _terms(*inputs, env_actions(action, inputs[0].shape[0], 5), c.strain_tol, c.strain_margin, c.vp_tol,
-               c.vp_margin, SIGMOID_CODES[c.sigmoid], out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        c = self.config
-        inputs = self._inputs(readout, targets)
-        out = np.empty(inputs[0].shape[0], dtype=np.bool_)
-        _success(*inputs, c.strain_tol, c.vp_tol, out)
-        return out
+        _scores(values, targets, cols, action, c.strain_tol, c.strain_margin, c.vp_tol, c.vp_margin,
+                SIGMOID_CODES[c.sigmoid], weights, out)

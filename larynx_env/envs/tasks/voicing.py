@@ -1,6 +1,7 @@
 """Larynx/VoicingGesture-v0, -v1 and -v2: voice and devoice on a schedule (the /hi-hi-hi/ gesture)."""
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,14 +10,12 @@ from numba import njit
 from ...clinical import rff
 from ..features import Feature
 from ..rewards import GAUSSIAN, tolerance_of
-from .base import RewardTerm, Task
-from .common import check_number, effort_of, env_actions, env_vectors
+from .base import CompiledTask, RewardTerm
+from .common import check_number, effort_of, input_of, reward_and_success
 
 #: upper bound of ``time_to_switch`` (s): its observation bound and the default of the
 #: ``max_time_to_switch`` option (v0, v1); v1 reports it when no switch lies ahead
 MAX_TIME_TO_SWITCH = 2.0
-
-_INPUTS = ("f0", "voicing", "ag_min", "target_voiced")
 
 
 @njit(inline="always", error_model="numpy")
@@ -26,24 +25,24 @@ def voiced_decision(f0, voicing):
 
 
 @njit(cache=True, error_model="numpy")
-def _terms(f0, voicing, ag_min, target_voiced, action, out):
-    """VoicingGesture's terms of each env: rows voicing_match, abduction, effort, voicing_decision."""
-    for i in range(f0.shape[0]):
-        voiced = target_voiced[i] > 0.5
-        strength = voicing[i] if f0[i] > 0.0 else 0.0          # 0 when unvoiced
+def _scores(values, targets, cols, action, weights, out):
+    """VoicingGesture's scores of each env: rows voicing_match, abduction, effort,
+    voicing_decision, reward, success (inputs f0, voicing, ag_min, target_voiced)."""
+    for i in range(values.shape[0]):
+        f0 = input_of(values, targets, cols, i, 0)
+        voicing = input_of(values, targets, cols, i, 1)
+        ag_min = input_of(values, targets, cols, i, 2)
+        voiced = input_of(values, targets, cols, i, 3) > 0.5
+        strength = voicing if f0 > 0.0 else 0.0          # 0 when unvoiced
         out[0, i] = strength if voiced else tolerance_of(strength, 0.0, 0.3, 0.4, GAUSSIAN, 0.1)
-        out[1, i] = 0.0 if voiced else tolerance_of(-ag_min[i], -1e9, -5.0, 5.0, GAUSSIAN, 0.1)
+        out[1, i] = 0.0 if voiced else tolerance_of(-ag_min, -1e9, -5.0, 5.0, GAUSSIAN, 0.1)
         out[2, i] = effort_of(action, i, 0)
-        out[3, i] = 1.0 if voiced_decision(f0[i], voicing[i]) == voiced else 0.0     # the decision is right
+        right = voiced_decision(f0, voicing) == voiced                   # the decision is right
+        out[3, i] = 1.0 if right else 0.0
+        reward_and_success(out, i, weights, right)
 
 
-@njit(cache=True, error_model="numpy")
-def _success(f0, voicing, target_voiced, out):
-    for i in range(f0.shape[0]):
-        out[i] = voiced_decision(f0[i], voicing[i]) == (target_voiced[i] > 0.5)
-
-
-class VoicingGestureTask(Task):
+class VoicingGestureTask(CompiledTask):
     """Alternate voiceless /h/ and voiced vowel segments on a schedule drawn per episode.
 
     The schedule starts voiceless and alternates ``n_syllables`` (3) times between an /h/
@@ -103,6 +102,7 @@ class VoicingGestureTask(Task):
 
     name = "VoicingGesture"
     fixed_targets = False
+    inputs = ("f0", "voicing", "ag_min", "target_voiced")
     default_episode_length = 1.2
     target_features = (
         Feature("target_voiced", "-", 0.0, 1.0, "1 when the schedule asks for voice"),
@@ -112,7 +112,7 @@ class VoicingGestureTask(Task):
     )
 
     @dataclass
-    class Config(Task.Config):
+    class Config(CompiledTask.Config):
         lung_pressure: float = 800.0
         initial_activation: tuple = (0.0, 0.0, 0.0, 0.1, 0.2)
         h_duration: float = 0.15
@@ -133,7 +133,7 @@ class VoicingGestureTask(Task):
 
     def __init__(self, **options):
         super().__init__(**options)
-        self._edges, self._voiced = np.array([0.0, 1.0]), np.array([0.0])
+        self._edges, self._voiced = [0.0, 1.0], [0.0]      # the schedule: segment edges (s), voiced (1.0) or not
 
     def validate(self):
         super().validate()
@@ -159,12 +159,11 @@ class VoicingGestureTask(Task):
                 t += dur * (1.0 + c.jitter * rng.uniform(-1.0, 1.0))
                 edges.append(t)
                 voiced.append(v)
-        self._edges = np.array(edges)
-        self._voiced = np.array(voiced)
+        self._edges, self._voiced = edges, voiced
         return self.current_targets(0.0)
 
     def current_targets(self, t):
-        k = int(np.searchsorted(self._edges, t, side="right")) - 1
+        k = bisect_right(self._edges, t) - 1                # the segment of t
         last = len(self._voiced) - 1
         cap = self.config.max_time_to_switch
         if self.config.final_no_switch and k >= last:      # v1, v2: the last target holds, no switch ahead
@@ -175,19 +174,8 @@ class VoicingGestureTask(Task):
         return {"target_voiced": float(self._voiced[k]),
                 "time_to_switch": float(min(cap, self._edges[k + 1] - t))}
 
-    def terms(self, readout, targets, action, lung_pressure):
-        f0, voicing, ag_min, target = env_vectors(_INPUTS, readout["f0"], readout["voicing"], readout["ag_min"],
-                                                  targets["target_voiced"])
-        out = np.empty((4, f0.shape[0]))
-        _terms(f0, voicing, ag_min, target, env_actions(action, f0.shape[0], 5), out)
-        return self.named_terms(out)
-
-    def success(self, readout, targets):
-        f0, voicing, target = env_vectors(_INPUTS[:2] + _INPUTS[3:], readout["f0"], readout["voicing"],
-                                          targets["target_voiced"])
-        out = np.empty(f0.shape[0], dtype=np.bool_)
-        _success(f0, voicing, target, out)
-        return out
+    def fill(self, values, targets, cols, action, weights, lung_pressure, out):
+        _scores(values, targets, cols, action, weights, out)
 
     def wants_episode_output(self) -> bool:
         return self.config.rff_info
