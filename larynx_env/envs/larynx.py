@@ -425,9 +425,11 @@ class LarynxEnv(gym.Env):
         :attr:`time`)."""
         ep = self.episode
         values = [targets[k] for k in ep.target_names]
-        if values != self._targets_key:              # (constant targets: the same row all episode)
-            self._targets_key, self._targets_row = values, np.array([values], dtype=np.float64)
         tv = self._targets_row
+        if tv is None:
+            tv = self._targets_row = np.empty((1, len(values)))
+        if values != self._targets_key:              # (constant targets: the same row all episode)
+            tv[0], self._targets_key = values, values
         act = ep.act if not self.bilateral or getattr(self.task, "bilateral", False) else \
             self._task_activation()[None, :]
         tv, terms, reward, success = ep.score(self.task, tv, act, ep.ps, rewarded)
@@ -524,10 +526,11 @@ class LarynxEnv(gym.Env):
         for anything but ``n_act`` finite real numbers."""
         lo, hi = self._action_lo, self._action_hi
         if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == (self.n_act,):
-            # common case (a policy's float array within bounds): one pass over a few floats;
-            # NaN fails both comparisons and takes the checking path below
+            # common case (a policy's float array within bounds): a few floats' min, max and
+            # sum; a NaN or inf makes the sum non-finite and takes the checking path below
             a = action.astype(np.float64)
-            if all(lo <= v <= hi for v in a.tolist()):
+            v = a.tolist()
+            if lo <= min(v) and max(v) <= hi and math.isfinite(sum(v)):
                 return self.command_units(a), 0
         expect = f"expected an array of shape ({self.n_act},) with finite real values in [{lo:g}, {hi:g}]"
         a = real_array(action, "action", expect)
