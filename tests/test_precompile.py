@@ -46,7 +46,7 @@ def _interim(monkeypatch, polls: int) -> list:
         each.append(1)
         orig(self, active)
 
-    def start(calls):
+    def start(calls, nice=0):
         key = ("fake", len(precompile._jobs), time.monotonic())
         precompile._jobs[key] = _FakeJob(polls)
         return key
@@ -137,6 +137,36 @@ def test_failed_child_falls_back_to_compiling_here(tmp_path, monkeypatch):
     _wait(key)
     assert m.f(1.0) == 2.0
     assert m.f.stats.cache_misses and not m.f.stats.cache_hits
+
+
+def test_child_runs_at_the_niceness_asked(tmp_path, monkeypatch):
+    """A job started with ``nice`` compiles at that much lower priority (its module takes
+    1.5 s to import in the child: time to look at it), a job without at this process's."""
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    for i, nice in enumerate((7, 0)):
+        name = f"pc_nice_mod{i}"
+        (tmp_path / f"{name}.py").write_text("import time\ntime.sleep(1.5)\n" + _SOURCE)
+        monkeypatch.setenv(precompile.ENV_VAR, "1")
+        monkeypatch.syspath_prepend(str(tmp_path))
+        m = importlib.import_module(name)
+        key = precompile.start([(m.f, (1.0,))], nice=nice)
+        pid = precompile._jobs[key].proc.pid
+        seen = set()
+        while not precompile.ready(key):
+            try:
+                seen.add(os.getpriority(os.PRIO_PROCESS, pid))
+            except OSError:                     # ended between the two calls
+                pass
+            time.sleep(0.01)
+        assert base + nice in seen and seen <= {base, base + nice}, (nice, seen)
+        assert m.f(1.0) == 2.0 and m.f.stats.cache_hits            # the child compiled it
+
+
+def test_vector_env_starts_its_batched_job_at_a_lower_priority(monkeypatch):
+    started = []
+    monkeypatch.setattr(precompile, "start", lambda calls, nice=0: started.append(nice))
+    LarynxVectorEnv("Larynx/PitchTarget-v0", num_envs=2)
+    assert started == [0, 10]                  # the ahead job (waited for), then the batched kernels
 
 
 def test_off_by_environment_variable(tmp_path, monkeypatch):

@@ -303,8 +303,9 @@ class LarynxVectorEnv(VectorEnv):
         self._check_kernel_arrays()
         self._was_reset = np.zeros(B, dtype=np.bool_)     # envs reset at least once (masked resets)
         # on a cold numba cache, the batched kernels compile in a background process while the
-        # steps run env by env on the single-env kernels (the same bits; vector.precompile)
-        self._kernel_job = precompile.start(self._batched_calls()) if self._batched_kernels else None
+        # steps run env by env on the single-env kernels (the same bits; vector.precompile), at a
+        # lower priority than this process's own compilation, which the first step waits for
+        self._kernel_job = precompile.start(self._batched_calls(), nice=10) if self._batched_kernels else None
 
     @property
     def _batched_kernels(self) -> bool:

@@ -12,7 +12,9 @@ next step loads the batched kernels from the cache. A warm cache starts no proce
 Before its envs exist, the vector env of a phonation task also starts a child for the
 single-env kernels that its first reset and step compile after the physics and that do
 not need it (the window analysis, the noise draws): the parent compiles the posture model
-and ``advance`` meanwhile, and then loads them from the cache.
+and ``advance`` meanwhile, and then loads them from the cache. The batched kernels' child
+runs at a lower priority (niceness +10), so that on a machine of two cores the parent and
+the first child, whose kernels the first step waits for, keep a core each.
 
 It never stops a run: if the child fails (or cannot be started), the kernels are compiled
 in this process at their next call, as without it. No compilation in the background
@@ -58,16 +60,17 @@ def cached(dispatcher, sig) -> bool | None:
 
 
 class _Job:
-    """A child process compiling ``entries`` (module, function name, signature) into the cache."""
+    """A child process compiling ``entries`` (module, function name, signature) into the
+    cache, at niceness ``nice`` (added to this process's)."""
 
-    def __init__(self, entries: list):
+    def __init__(self, entries: list, nice: int = 0):
         paths = [p for p in sys.path if p]
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths))
         self.proc = subprocess.Popen(
             [sys.executable, "-c", "from larynx_env.vector.precompile import _child; _child()"],
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         try:
-            self.proc.stdin.write(pickle.dumps(entries))
+            self.proc.stdin.write(pickle.dumps((int(nice), entries)))
             self.proc.stdin.flush()             # the pipe stays open: its end tells the child to stop
         except OSError:
             self.stop()
@@ -95,11 +98,13 @@ class _Job:
             pass
 
 
-def start(calls) -> tuple | None:
+def start(calls, nice: int = 0) -> tuple | None:
     """Compile in a background process what of ``calls`` (``(dispatcher, args)`` pairs, the
     arguments as the caller will pass them) numba's cache lacks. Returns the job's key for
     :func:`ready`, or None if there is nothing to wait for (all cached, or no background
-    compilation possible or wanted)."""
+    compilation possible or wanted). ``nice`` (>= 0) lowers the child's CPU priority by
+    that much (``os.nice``): a job that this process does not wait for yields the cores to
+    the compilation this process waits for."""
     if os.environ.get(ENV_VAR, "1").strip() == "0":
         return None
     missing = []
@@ -118,7 +123,7 @@ def start(calls) -> tuple | None:
     key = tuple((m, n, str(sig)) for m, n, sig in missing)
     if key not in _jobs:
         try:
-            _jobs[key] = _Job(missing)
+            _jobs[key] = _Job(missing, nice)
         except OSError:
             return None
     return key
@@ -151,7 +156,12 @@ def _child() -> None:
     """The child's side: read the entries from stdin, compile them (numba saves them in its
     cache, with the package's locators: importing this module imported ``larynx_env``),
     exit 0; exit at once if the parent goes away."""
-    entries = pickle.load(sys.stdin.buffer)
+    nice, entries = pickle.load(sys.stdin.buffer)
     threading.Thread(target=_exit_when_orphaned, daemon=True).start()
+    if nice > 0:
+        try:
+            os.nice(nice)
+        except OSError:                         # not permitted here: compile at the same priority
+            pass
     for module, name, sig in entries:
         getattr(importlib.import_module(module), name).compile(sig)
