@@ -80,6 +80,12 @@ __all__ = [
     "asymmetry_indices",
     "asymmetry_measures",
     "phase_difference",
+    "FS_DEFAULT",
+    "LH_SPLIT_HZ",
+    "P_REF",
+    "RHO_AIR",
+    "SEGMENT_S",
+    "WINDOW_S",
 ]
 
 _RENAMED = ("larynx_env.measures is the subpackage of the voice measures, the function is "

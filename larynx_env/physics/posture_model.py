@@ -208,7 +208,6 @@ def posture_forces(state, tissue, act):
 def posture_forces_pre(state, tissue, rates, act):
     """:func:`posture_forces` with the tissue quotients :func:`tissue_rates` given."""
     th = state[L.THETA]
-    psi = state[L.PSI]
     et = state[L.EPS_T]
     er = state[L.EPS_R]
     # 1. strains from the state at the start of the step (K10-K12); the total strain
