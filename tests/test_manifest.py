@@ -66,9 +66,15 @@ def test_golden_rollout_is_reproducible_and_sees_a_reward_change(monkeypatch):
     r2 = golden_rollout(gym.make("Larynx/LoudnessTarget-v1"), seed=7, steps=4)
     assert r1 == r2 and len(r1["rewards"]) == 4
     assert golden_rollout(gym.make("Larynx/LoudnessTarget-v1"), seed=8, steps=4) != r1
-    from larynx_env.envs.tasks.base import Task
-    reward = Task.reward
-    monkeypatch.setattr(Task, "reward", lambda self, terms: reward(self, terms) + 1e-3)
+    from larynx_env.envs.tasks.base import CompiledTask
+    evaluate = CompiledTask.evaluate
+
+    def shifted(self, *args):                  # the scores with every reward 1e-3 higher
+        scores = evaluate(self, *args)
+        scores[-2] += 1e-3
+        return scores
+
+    monkeypatch.setattr(CompiledTask, "evaluate", shifted)
     r3 = golden_rollout(gym.make("Larynx/LoudnessTarget-v1"), seed=7, steps=4)
     assert r3["observations_sha256"] == r1["observations_sha256"] and r3["rewards_sha256"] != r1["rewards_sha256"]
     (line,) = contract_differences({"rollout": r1}, {"rollout": r3})
@@ -186,16 +192,22 @@ def test_a_bare_env_is_compared_on_everything_but_the_id():
 
 
 def test_changed_rewards_are_found_when_the_package_version_differs(monkeypatch):
-    from larynx_env.envs.tasks.base import Task
-    reward = Task.reward
-    monkeypatch.setattr(Task, "reward", lambda self, terms: reward(self, terms) * 1.01)
+    from larynx_env.envs.tasks.base import CompiledTask
+    evaluate = CompiledTask.evaluate
+
+    def scaled(self, *args):                   # the scores with every reward 1 % higher
+        scores = evaluate(self, *args)
+        scores[-2] *= 1.01
+        return scores
+
+    monkeypatch.setattr(CompiledTask, "evaluate", scaled)
     load_pretrained("LoudnessTarget-v1")         # same version: no replay (cheap load)
     with pytest.raises(ValueError, match="rollout: the golden rollout .* gives other rewards"):
         load_pretrained("LoudnessTarget-v1", verify_rollout=True)
     monkeypatch.setattr(M, "package_version", lambda: "999.0")
     with pytest.raises(ValueError, match=r"larynx_env 0\.1\.0\).* rollout: .*no longer behaves"):
         load_pretrained("LoudnessTarget-v1")
-    monkeypatch.setattr(Task, "reward", reward)
+    monkeypatch.setattr(CompiledTask, "evaluate", evaluate)
     load_pretrained("LoudnessTarget-v1")         # the same physics under another version: accepted
 
 
