@@ -198,8 +198,16 @@ def test_evaluate_reads_the_cores_tables_as_the_mappings(name):
                           {k: j for j, k in enumerate(tnames)}, a, ps)
     _same(again[k], task.reward(terms), f"{name} reward, a weight changed")
     assert not np.array_equal(again[k], want, equal_nan=True)
+    vi, ti = {k: j for j, k in enumerate(fnames)}, {k: j for j, k in enumerate(tnames)}
     with pytest.raises(KeyError, match=list(task.inputs)[0]):
-        task.evaluate(values[:, :1], {"junk": 0}, targets, {k: j for j, k in enumerate(tnames)}, a, ps)
+        task.evaluate(values[:, :1], {"junk": 0}, targets, ti, a, ps)
+    need = max(vi[k] for k in task.inputs if k in vi) + 1
+    with pytest.raises(ValueError, match=rf"values, targets: expected float64\[n, >= {need}\]"):
+        task.evaluate(values[:, :need - 1], vi, targets, ti, a, ps)       # the index names columns it lacks
+    with pytest.raises(ValueError, match="values, targets"):
+        task.evaluate(values, vi, targets[:-1], ti, a, ps)                 # one env fewer
+    with pytest.raises(ValueError, match="values, targets"):
+        task.evaluate(values, vi, targets[:, :0], ti, a, ps)               # no target column
 
 
 def test_blocks_are_numpys_ufuncs_of_a_float():

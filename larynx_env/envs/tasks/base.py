@@ -486,20 +486,33 @@ class CompiledTask(Task):
     def columns(self, value_index: dict, target_index: dict) -> np.ndarray:
         """int64 codes of :attr:`inputs` for the loop: a feature's column of ``values`` (>= 0)
         or ``-1 -`` a target's column of ``targets`` (cached for the last pair of indexes)."""
+        return self._columns(value_index, target_index)[2]
+
+    def _columns(self, value_index: dict, target_index: dict) -> tuple:
+        """``(value_index, target_index, codes, columns of values needed, columns of targets needed)``."""
         key = self._columns_key
         if key is None or key[0] is not value_index or key[1] is not target_index:
             missing = [k for k in self.inputs if k not in value_index and k not in target_index]
             if missing:
                 raise KeyError(f"{self.name} reads {missing}, which are neither features ({sorted(value_index)}) "
                                f"nor targets ({sorted(target_index)})")
-            codes = [-1 - target_index[k] if k in self._target_inputs else value_index[k] for k in self.inputs]
-            key = self._columns_key = (value_index, target_index, np.array(codes, dtype=np.int64))
-        return key[2]
+            codes = [value_index[k] if k in value_index else -1 - target_index[k] for k in self.inputs]
+            key = self._columns_key = (value_index, target_index, np.array(codes, dtype=np.int64),
+                                       1 + max([c for c in codes if c >= 0], default=-1),
+                                       max([-c for c in codes if c < 0], default=0))
+        return key
 
     def evaluate(self, values, value_index, targets, target_index, action, lung_pressure):
-        return self._scores(np.ascontiguousarray(values, dtype=np.float64),
-                            np.ascontiguousarray(targets, dtype=np.float64), self.columns(value_index, target_index),
-                            action, lung_pressure)
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        targets = np.ascontiguousarray(targets, dtype=np.float64)
+        _, _, cols, v_need, t_need = self._columns(value_index, target_index)
+        if (values.ndim != 2 or targets.ndim != 2 or targets.shape[0] != values.shape[0]
+                or values.shape[1] < v_need or targets.shape[1] < t_need):
+            # (the loop reads these columns unchecked)
+            raise ValueError(f"values, targets: expected float64[n, >= {v_need}] and float64[n, >= {t_need}] (the "
+                             f"columns of value_index and target_index that {self.name} reads), got shapes "
+                             f"{values.shape} and {targets.shape}")
+        return self._scores(values, targets, cols, action, lung_pressure)
 
     def terms(self, readout, targets, action, lung_pressure):
         values = self._table(readout, targets)
@@ -509,6 +522,7 @@ class CompiledTask(Task):
     def success(self, readout, targets):
         values = self._table(readout, targets)
         n = values.shape[0]
+        # (the loop's success row reads no activation or lung pressure: zeros stand in)
         out = self._scores(values, np.empty((n, 0)), self._table_columns, np.zeros((n, self.action_width)), np.zeros(n))
         return out[-1] != 0.0
 
